@@ -29,7 +29,16 @@ def test_calibrate_recovers_a_synthetic_material(monkeypatch, tmp_path):
         return Onset(water, f, "liquefied", g / 1.02, g * 1.02, 6, 60.0, 20, 400.0, [row])
 
     monkeypatch.setattr(calibrate, "find_onset", fake_onset)
+    # the packing as built: its buoyant-weight ratio (here 1.2 × the ideal) per seed
+    monkeypatch.setattr(calibrate, "_state_weight_ratio", lambda sc, wet, res, sd: 1.2 * 50 / 1050)
     (row,) = calibrate.calibrate(tiny_scene(), tmp_path / "runs.csv", seeds=(1, 2))
+    assert row["ratio_scene"] == pytest.approx(1.2 * 50 / 1050, rel=1e-12)
+    assert row["ratio_scene_err"] == 0.0
+    assert (row["wet"], row["dry_criterion"], row["wet_criterion"]) == (
+        "saturated",
+        "accel",
+        "liquefied",
+    )
     assert sorted(set(seen)) == [1, 2]
     assert row["mu_eff"] == pytest.approx(mu_eff, rel=1e-3)
     assert row["mu_eff_sat"] == pytest.approx(mu_eff, rel=1e-3)
@@ -70,3 +79,45 @@ def test_committed_calibration_table():
     wet = calibrate.soil_from_calibration(REPO_TABLE, estimate="saturated")
     # through eq 1a the saturated onset gives back exactly Γ_L,sat
     assert wet.gamma_l == pytest.approx(rows[0]["gamma_l_sat"], rel=1e-12)
+
+
+def test_calibration_rows_by_wet_condition(tmp_path):
+    """Rows of one material for two wet conditions live side by side; a row of a table
+    written before the wet condition was a column reads as saturated / accel / liquefied."""
+    base = {
+        c: 1.0
+        for c in calibrate.CAL_COLUMNS
+        if c not in ("seeds", "wet", "dry_criterion", "wet_criterion")
+    }
+    base.update(interparticle_friction=0.6, polydispersity=0.05, rho_g=1050.0, rho_w=1000.0)
+    base["porosity"] = 0.19
+    sat = dict(base, seeds="1", mu_eff=0.2, wet="saturated", dry_criterion="accel")
+    sat["wet_criterion"] = "liquefied"
+    imm = dict(base, seeds="1", mu_eff=0.3, wet="immersed", dry_criterion="slip")
+    imm["wet_criterion"] = "slip"
+    path = tmp_path / "cal.csv"
+    calibrate.write_calibration([sat], path)
+    calibrate.write_calibration([imm], path)
+    calibrate.write_calibration([dict(imm, mu_eff=0.31)], path)  # replaces its own row only
+    rows = calibrate.read_calibration(path)
+    assert [(r["wet"], r["mu_eff"]) for r in rows] == [("saturated", 0.2), ("immersed", 0.31)]
+    assert calibrate.soil_from_calibration(path).mu == 0.2
+    assert calibrate.soil_from_calibration(path, wet="immersed").mu == 0.31
+    with pytest.raises(ValueError, match="wet='dry'"):
+        calibrate.soil_from_calibration(path, wet="dry")
+    # an old table: no wet / criteria / ratio_scene columns
+    old = tmp_path / "old.csv"
+    cols = [c for c in calibrate.CAL_COLUMNS if c not in calibrate._TEXT[1:]]
+    cols = [c for c in cols if not c.startswith("ratio_scene")]
+    old.write_text(",".join(cols) + "\n" + ",".join(str(sat[c]) for c in cols) + "\n")
+    (r,) = calibrate.read_calibration(old)
+    defaults = ("saturated", "accel", "liquefied")
+    assert (r["wet"], r["dry_criterion"], r["wet_criterion"]) == defaults
+    assert math.isnan(r["ratio_scene"])
+
+
+def test_immersed_needs_the_slip_criterion(tmp_path):
+    with pytest.raises(ValueError, match="wet_criterion='slip'"):
+        calibrate.calibrate(tiny_scene(), tmp_path / "r.csv", wet="immersed")
+    with pytest.raises(ValueError, match="wet must be"):
+        calibrate.calibrate(tiny_scene(), tmp_path / "r.csv", wet="dry")

@@ -64,7 +64,9 @@ def register(dem_subparsers) -> None:
     on.add_argument("--freq", type=float, default=5.0)
     on.add_argument("--lo", type=float, required=True, help="initial bracket, low Γ")
     on.add_argument("--hi", type=float, required=True, help="initial bracket, high Γ")
-    on.add_argument("--criterion", choices=("liquefied", "gel", "accel"), default="liquefied")
+    on.add_argument(
+        "--criterion", choices=("liquefied", "gel", "accel", "slip"), default="liquefied"
+    )
     on.add_argument("--rtol", type=float, default=0.15, help="stop when hi/lo < 1 + rtol")
     on.add_argument("-o", "--output", required=True, help="results CSV of the runs")
     on.add_argument("--json", help="write the onset as JSON")
@@ -92,9 +94,21 @@ def register(dem_subparsers) -> None:
     ca.add_argument("--sat-bracket", default="0.005,0.1", help="initial Γ bracket, saturated")
     ca.add_argument(
         "--dry-criterion",
-        choices=("accel", "liquefied"),
+        choices=("accel", "liquefied", "slip"),
         default="accel",
-        help="dry onset: relative acceleration > 0.06 g (default) or Σ2 < 0.9",
+        help="dry onset: relative acceleration > 0.06 g (default), Σ2 < 0.9 or bed slip",
+    )
+    ca.add_argument(
+        "--wet",
+        choices=("saturated", "immersed"),
+        default="saturated",
+        help="wet condition: water level at the grain surface (default) or above every grain",
+    )
+    ca.add_argument(
+        "--wet-criterion",
+        choices=("liquefied", "slip"),
+        default="liquefied",
+        help="wet onset: Σ2 < 0.9 (default) or bed slip (needed for --wet immersed)",
     )
     ca.set_defaults(handler=_calibrate)
 
@@ -239,6 +253,8 @@ def _calibrate(args: argparse.Namespace) -> int:
         duration=args.duration,
         states_dir=args.states,
         dry_criterion=args.dry_criterion,
+        wet=args.wet,
+        wet_criterion=args.wet_criterion,
         dry_bracket=_bracket(args.dry_bracket, "dry-bracket"),
         sat_bracket=_bracket(args.sat_bracket, "sat-bracket"),
         log=_log,
@@ -248,6 +264,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         _log(
             f"μ_inter = {r['interparticle_friction']:g}, p = {r['polydispersity']:g}: "
             f"μ_eff = {r['mu_eff']:.3g} ± {r['mu_eff_err']:.2g}, Γ_L,sat = {r['gamma_l_sat']:.3g}"
-            f", ratio = {r['ratio']:.3g} ± {r['ratio_err']:.2g} (theory {r['ratio_theory']:.3g})"
+            f", ratio = {r['ratio']:.3g} ± {r['ratio_err']:.2g} (theory {r['ratio_theory']:.3g}"
+            f", as built {r['ratio_scene']:.3g})"
         )
     return 0

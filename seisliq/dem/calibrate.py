@@ -6,7 +6,13 @@ From the dry and saturated onsets of one material (threshold search, :mod:`.thre
   μ_eff = Γ_L,dry;
 * saturated: eq 1a, Γ_L,sat = μ_eff (ρ_g − ρ_w)/ρ_g, so μ_eff,sat = Γ_L,sat ρ_g/(ρ_g − ρ_w);
 * the paper's central prediction is the ratio Γ_L,sat/Γ_L,dry = (ρ_g − ρ_w)/ρ_g (0.048 for
-  its grains, ρ_g = 1050 kg m-3; section 6 "Γ_L = 0.048 μ").
+  its grains, ρ_g = 1050 kg m-3; section 6 "Γ_L = 0.048 μ");
+* that ratio holds for a bed whose every grain is under water. With the water level *at* the
+  grain surface (the paper's "saturated") the top grains stick out: a dry layer a fraction of
+  a grain thick (eq 3a), which with the intruder's load raises the buoyant-weight ratio of
+  the packing as built to ~0.06 (:func:`seisliq.dem.sweep.weight_ratio`); the table gives
+  both (``ratio_theory``, ``ratio_scene``). The wet condition can also be ``immersed``
+  (water above the grains) with the bed-slip criterion (``"slip"``, the same rule as dry).
 
 Each onset is measured on several packings (seeds); the uncertainty combines the spread over
 seeds (standard error) and the bracket half-width. The table (``dem/calibration.csv``) has one
@@ -59,6 +65,11 @@ CAL_COLUMNS = (
     "ratio",
     "ratio_err",
     "ratio_theory",
+    "ratio_scene",
+    "ratio_scene_err",
+    "wet",
+    "dry_criterion",
+    "wet_criterion",
     "runs",
     "wall_s",
     "grid_runs",
@@ -92,6 +103,8 @@ def calibrate(
     duration: float | None = None,
     states_dir: str | Path | None = None,
     dry_criterion: str = "accel",
+    wet: str = "saturated",
+    wet_criterion: str = "liquefied",
     log=None,
 ) -> list[dict[str, Any]]:
     """Measure dry and saturated onsets per material and seed; one row per material.
@@ -110,21 +123,32 @@ def calibrate(
                              without water Γ_L = Γ_GE = μ (eq 1), and in the DEM this signal
                              rises monotonically with Γ while the dry Σ2 does not (surface
                              heaping: Σ2 = 1.09 at Γ = 0.4, 0.80 at 0.43, 0.99 at 0.63);
-                             "liquefied" uses Σ2 < 0.9 as for the saturated bed
+                             "liquefied" uses Σ2 < 0.9 as for the saturated bed; "slip"
+                             the bed-slip rule (``sweep.SLIP_ONSET``)
+    wet : str                the wet condition: "saturated" (water level at the grain
+                             surface, default) or "immersed" (every grain under water)
+    wet_criterion : str      "liquefied" (Σ2 < 0.9, section 6; default) or "slip"
 
     The runs of each material and seed go to their own table beside ``results``
     (``<stem>_mu<μ>_p<p>_seed<s>.csv``): a sweep table holds one scene.
     """
     if not seeds:
         raise ValueError("seeds: give at least one seed")
+    if wet not in ("saturated", "immersed"):
+        raise ValueError(f"wet must be 'saturated' or 'immersed', got {wet!r}")
+    if wet == "immersed" and wet_criterion != "slip":
+        raise ValueError(
+            "wet_criterion: an immersed intruder starts near its isostatic depth (Σ2 of eq 4 "
+            "is noise), use wet_criterion='slip' with wet='immersed'"
+        )
     say = log or (lambda m: None)
     rho_w = base.water.density
     rows = []
     for mu in frictions:
         for p in polydispersities:
             t0 = time.perf_counter()
-            on = {"dry": [], "saturated": []}
-            phi, n_grains = [], 0
+            on = {"dry": [], wet: []}
+            phi, n_grains, wr = [], 0, []
             for seed in seeds:
                 sc = base.replace(
                     grains={"friction": float(mu), "polydispersity": float(p)},
@@ -132,7 +156,7 @@ def calibrate(
                 )
                 res = Path(results)
                 res = res.with_name(f"{res.stem}_mu{mu:g}_p{p:g}_seed{seed}{res.suffix}")
-                for w, (lo, hi) in (("dry", dry_bracket), ("saturated", sat_bracket)):
+                for w, (lo, hi) in (("dry", dry_bracket), (wet, sat_bracket)):
                     o = find_onset(
                         sc,
                         w,
@@ -140,7 +164,7 @@ def calibrate(
                         lo,
                         hi,
                         res,
-                        criterion=dry_criterion if w == "dry" else "liquefied",
+                        criterion=dry_criterion if w == "dry" else wet_criterion,
                         rtol=rtol,
                         jobs=jobs,
                         duration=duration,
@@ -148,6 +172,8 @@ def calibrate(
                         log=log,
                     )
                     on[w].append(o)
+                    if w == wet:
+                        wr.append(_state_weight_ratio(sc, wet, res, states_dir))
                     phi += [r["porosity"] for r in o.rows]
                     n_grains = o.rows[0]["n_grains"]
                     say(
@@ -155,14 +181,13 @@ def calibrate(
                         f"[{o.lo:.4g}, {o.hi:.4g}]"
                     )
             gd, gd_e = _combine([o.gamma for o in on["dry"]], [o.half_width for o in on["dry"]])
-            gs, gs_e = _combine(
-                [o.gamma for o in on["saturated"]], [o.half_width for o in on["saturated"]]
-            )
+            gs, gs_e = _combine([o.gamma for o in on[wet]], [o.half_width for o in on[wet]])
+            wr_m, wr_e = _combine(wr, [0.0] * len(wr))
             rho_g = base.grains.density
             buoy = (rho_g - rho_w) / rho_g
             ratio = gs / gd
             ratio_e = ratio * math.hypot(gs_e / gs, gd_e / gd)
-            all_on = on["dry"] + on["saturated"]
+            all_on = on["dry"] + on[wet]
             rows.append(
                 {
                     "interparticle_friction": float(mu),
@@ -183,6 +208,11 @@ def calibrate(
                     "ratio": ratio,
                     "ratio_err": ratio_e,
                     "ratio_theory": buoy,
+                    "ratio_scene": wr_m,
+                    "ratio_scene_err": wr_e,
+                    "wet": wet,
+                    "dry_criterion": dry_criterion,
+                    "wet_criterion": wet_criterion,
                     "runs": sum(o.runs for o in all_on),
                     "wall_s": sum(o.wall_s for o in all_on),
                     "grid_runs": sum(o.grid_runs for o in all_on),
@@ -196,12 +226,35 @@ def calibrate(
     return rows
 
 
+def _state_weight_ratio(sc: Scene, wet: str, results: Path, states_dir) -> float:
+    """Buoyant-weight ratio of the settled ``wet`` state the onset runs started from."""
+    from .prepare import prepare
+    from .sweep import scene_for_water, state_path, weight_ratio
+
+    sdir = Path(states_dir) if states_dir else Path(results).parent / "states"
+    path = state_path(sdir, sc, wet)
+    return weight_ratio(prepare(scene_for_water(sc, wet), cache=path))
+
+
+#: how rows of older tables (before the wet condition and criteria were columns) read
+_ROW_DEFAULTS = {"wet": "saturated", "dry_criterion": "accel", "wet_criterion": "liquefied"}
+_TEXT = ("seeds", "wet", "dry_criterion", "wet_criterion")
+
+
+def _row_key(r: dict[str, Any]) -> tuple:
+    return (
+        r["interparticle_friction"],
+        r["polydispersity"],
+        *(r.get(k) or v for k, v in _ROW_DEFAULTS.items()),
+    )
+
+
 def write_calibration(rows: Sequence[dict[str, Any]], path: str | Path) -> None:
     """Write the calibration table (CSV, atomic; replaces rows of the same material)."""
     path = Path(path)
     old = read_calibration(path) if path.is_file() else []
-    keys = {(r["interparticle_friction"], r["polydispersity"]) for r in rows}
-    kept = [r for r in old if (r["interparticle_friction"], r["polydispersity"]) not in keys]
+    keys = {_row_key(r) for r in rows}
+    kept = [r for r in old if _row_key(r) not in keys]
     buf = io.StringIO()
     w = csv.DictWriter(buf, CAL_COLUMNS, lineterminator="\n", extrasaction="ignore")
     w.writeheader()
@@ -226,8 +279,13 @@ def read_calibration(path: str | Path) -> list[dict[str, Any]]:
         raise ValueError(f"calibration: {path} has no rows with a mu_eff column")
     for r in rows:
         for k in CAL_COLUMNS:
-            if k in r and k != "seeds":
+            if k in r and k not in _TEXT:
                 r[k] = float(r[k]) if r[k] not in ("", None) else float("nan")
+        for k, v in _ROW_DEFAULTS.items():
+            if not r.get(k):
+                r[k] = v
+        for k in ("ratio_scene", "ratio_scene_err"):
+            r.setdefault(k, float("nan"))
     return rows
 
 
@@ -237,6 +295,7 @@ def soil_from_calibration(
     interparticle_friction: float = 0.6,
     polydispersity: float = 0.05,
     estimate: str = "dry",
+    wet: str = "saturated",
     name: str = "dem-calibrated",
 ) -> Soil:
     """A :class:`~seisliq.materials.Soil` with the DEM's calibrated effective friction.
@@ -248,6 +307,7 @@ def soil_from_calibration(
     polydispersity : float        and its polydispersity
     estimate : {"dry", "saturated"}  μ from the dry onset (``mu_eff``) or from the saturated
                                   onset through eq 1a (``mu_eff_sat``)
+    wet : {"saturated", "immersed"}  which calibration of the material (its wet condition)
 
     Returns
     -------
@@ -258,8 +318,10 @@ def soil_from_calibration(
     col = "mu_eff" if estimate == "dry" else "mu_eff_sat"
     rows = read_calibration(path)
     for r in rows:
-        if math.isclose(r["interparticle_friction"], interparticle_friction) and math.isclose(
-            r["polydispersity"], polydispersity
+        if (
+            math.isclose(r["interparticle_friction"], interparticle_friction)
+            and math.isclose(r["polydispersity"], polydispersity)
+            and r["wet"] == wet
         ):
             return Soil(
                 name,
@@ -274,11 +336,11 @@ def soil_from_calibration(
                 ),
             )
     have = ", ".join(
-        f"(μ={r['interparticle_friction']:g}, p={r['polydispersity']:g})" for r in rows
+        f"(μ={r['interparticle_friction']:g}, p={r['polydispersity']:g}, {r['wet']})" for r in rows
     )
     raise ValueError(
         f"calibration: no row for interparticle_friction={interparticle_friction:g}, "
-        f"polydispersity={polydispersity:g} in {path}; rows: {have}"
+        f"polydispersity={polydispersity:g}, wet={wet!r} in {path}; rows: {have}"
     )
 
 

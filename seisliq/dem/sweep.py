@@ -53,6 +53,7 @@ __all__ = [
     "run_sweep",
     "scene_for_water",
     "shake",
+    "weight_ratio",
     "write_table_netcdf",
 ]
 
@@ -72,6 +73,10 @@ COLUMNS = (
     "immersed_fraction_0",
     "v_im_iso_fraction",
     "porosity",
+    "bed_slip",
+    "bed_slip_deep",
+    "bed_slip_top",
+    "weight_ratio",
     "n_grains",
     "steps",
     "dt",
@@ -89,6 +94,12 @@ SIGMA2_MIN_DENOMINATOR = 0.02
 #: section 6 thresholds (Σ2_final and the relative acceleration std in g)
 SIGMA2_RIGID = 0.9
 ACCEL_GEL_G = 0.06
+
+#: bed-slip onset: the median bed grain moves by more than this many grain diameters per
+#: shaking cycle (period-averaged positions, first full cycle after the ramp to the last one);
+#: one diameter in ~330 cycles. A property of the bed alone (eq 1a's sliding), the same rule
+#: for dry, saturated and immersed beds; see docs/dem_phase.md for the threshold's effect.
+SLIP_ONSET = 3e-3
 
 
 # --------------------------------------------------------------------------- the grid
@@ -218,6 +229,69 @@ class EarlyStop:
     accel_margin: float = 0.3
 
 
+def weight_ratio(engine) -> float:
+    """Buoyant weight over weight of the grains and the intruder, as built [-].
+
+    Σ(m_i − ρ_w V_im,i)/Σ m_i with V_im,i the part of body i below the water level: eq 1a's
+    (ρ_g − ρ_w)/ρ_g for a bed whose every grain is under water, more when the top grains
+    stick out (a dry layer of eq 3a a fraction of a grain thick) or an intruder loads the bed.
+    The global (base) force balance of eq 1a/3a then predicts Γ_L = μ_eff · this ratio.
+    """
+    m = engine.mass
+    if not engine.physics.water:
+        return 1.0
+    p = engine.physics
+    r = engine.radius
+    s = np.clip(p.level - (engine.pos[:, 1] - r), 0.0, 2 * r)
+    h = r - s
+    seg = r * r * np.arccos(np.clip(h / r, -1.0, 1.0)) - h * np.sqrt(
+        np.maximum(0.0, 2 * r * s - s * s)
+    )
+    return float(np.sum(m - p.rho_w * p.thickness * seg) / np.sum(m))
+
+
+class _PeriodMeans:
+    """Period-averaged grain positions: the first full cycle after the ramp and the last one.
+
+    Averaging over a cycle removes the elastic oscillation with the box; what is left between
+    the two is the permanent (plastic) displacement of each grain.
+    """
+
+    def __init__(self, n_per: int, first_sample: int, ng: int):
+        self.n_per, self.first_sample = max(1, n_per), first_sample
+        self.acc = np.zeros((ng, 2))
+        self.count = 0
+        self.first = self.last = None
+        self.cycles = 0  # full cycles between the centres of first and last
+
+    def add(self, i: int, pos) -> None:
+        if i <= self.first_sample:
+            return
+        self.acc += pos
+        self.count += 1
+        if self.count == self.n_per:
+            mean = self.acc / self.n_per
+            if self.first is None:
+                self.first = mean
+            else:
+                self.last = mean
+                self.cycles += 1
+            self.acc[:] = 0.0
+            self.count = 0
+
+    def slip(self, y0, surface: float, d: float) -> tuple[float, float, float]:
+        """Median displacement per cycle [grain diameters]: all, bottom half, top half."""
+        if self.last is None or self.cycles < 1:
+            return (float("nan"),) * 3
+        dr = np.hypot(*(self.last - self.first).T) / (d * self.cycles)
+        deep = y0 < 0.5 * surface
+        return (
+            float(np.median(dr)),
+            float(np.median(dr[deep])) if deep.any() else float("nan"),
+            float(np.median(dr[~deep])) if (~deep).any() else float("nan"),
+        )
+
+
 def shake(
     scene: Scene,
     engine,
@@ -228,8 +302,11 @@ def shake(
 
     Returns a dict with ``sigma2_final``, ``sigma1_final``, ``accel_std_g``, ``regime``,
     ``t_end``, ``stopped_early``, ``steps``, ``dt``, ``wall_s``, ``n_grains``,
-    ``immersed_fraction_0``, ``v_im_iso_fraction``, ``porosity`` and the series ``time``,
-    ``sigma2``, ``accel_rel_x`` (NumPy arrays).
+    ``immersed_fraction_0``, ``v_im_iso_fraction``, ``porosity``, ``bed_slip`` (median
+    permanent displacement of the grains per cycle, in grain diameters; ``bed_slip_deep`` /
+    ``bed_slip_top`` for the grains starting in the bottom / top half of the bed: where
+    sliding starts, section 4.4), ``weight_ratio`` (:func:`weight_ratio`) and the series
+    ``time``, ``sigma2``, ``accel_rel_x`` (NumPy arrays).
     """
     if not engine.has_intruder:
         raise ValueError("scene: a sweep needs an intruder ([intruder] table) for Σ2")
@@ -247,6 +324,7 @@ def shake(
     area = np.pi * R**2
     pos0 = engine.pos[:ng].copy()
     rad = engine.radius[:ng]
+    wratio = weight_ratio(engine)
 
     ys = np.full(n_out + 1, np.nan)
     surf = np.full(n_out + 1, np.nan)
@@ -261,6 +339,10 @@ def shake(
 
     sample(0)
     surf0 = float(surf[0])
+    out_dt0 = k * dt
+    periods = _PeriodMeans(
+        round(1.0 / (sh.frequency * out_dt0)), math.ceil(sh.ramp / out_dt0 - 1e-9), ng
+    )
     phi = porosity(pos0, rad, 2 * d, surf0 - 2 * d, scene.box.width)
     if not engine.physics.water:
         level = None
@@ -286,6 +368,7 @@ def shake(
     for i in range(1, n_out + 1):
         engine.step(k)
         sample(i)
+        periods.add(i, engine.pos[:ng])
         if early_stop and i >= first + win and i >= 2 * win and (i - first) % win == 0:
             s_now = np.nanmean(s2_of(i - win + 1, i + 1))
             s_prev = np.nanmean(s2_of(i - 2 * win + 1, i - win + 1))
@@ -317,6 +400,7 @@ def shake(
     ax = arel[after]
     ax = ax[np.isfinite(ax)]
     std = float(np.std(ax)) if ax.size > 1 else float("nan")
+    slip, slip_deep, slip_top = periods.slip(pos0[:, 1], surf0, d)
     well_posed = abs(em0 - (area - v_iso)) >= SIGMA2_MIN_DENOMINATOR * area
     if well_posed and math.isfinite(s2f) and math.isfinite(std):
         regime = REGIME_NAMES.get(theory.classify_run(s2f, std, g=scene.gravity), "undefined")
@@ -336,6 +420,10 @@ def shake(
         "immersed_fraction_0": 1.0 - em0 / area,
         "v_im_iso_fraction": v_iso / area,
         "porosity": float(phi),
+        "bed_slip": slip,
+        "bed_slip_deep": slip_deep,
+        "bed_slip_top": slip_top,
+        "weight_ratio": wratio,
         "time": t,
         "sigma2": s2,
         "accel_rel_x": arel,
@@ -415,6 +503,16 @@ def append_row(path: str | Path, row: dict[str, Any]) -> None:
     """Append one row to the CSV results table atomically (temp file + ``os.replace``)."""
     path = Path(path)
     old = path.read_text(encoding="utf-8") if path.is_file() else ""
+    header = old.split("\n", 1)[0].strip()
+    if old and header != ",".join(COLUMNS):
+        # a table of an older version (fewer columns): rewrite it under today's header,
+        # the old rows' new cells empty (read back as NaN)
+        re = io.StringIO()
+        dw = csv.DictWriter(re, COLUMNS, lineterminator="\n", extrasaction="ignore")
+        dw.writeheader()
+        for r in csv.DictReader(io.StringIO(old)):
+            dw.writerow({c: r.get(c, "") for c in COLUMNS})
+        old = re.getvalue()
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     if not old:
@@ -441,6 +539,10 @@ _NUMERIC = {
     "immersed_fraction_0",
     "v_im_iso_fraction",
     "porosity",
+    "bed_slip",
+    "bed_slip_deep",
+    "bed_slip_top",
+    "weight_ratio",
     "dt",
     "wall_s",
 }

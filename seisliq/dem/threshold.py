@@ -20,11 +20,11 @@ from typing import Any
 import numpy as np
 
 from .scene import Scene
-from .sweep import ACCEL_GEL_G, EarlyStop, Point, run_sweep
+from .sweep import ACCEL_GEL_G, SLIP_ONSET, EarlyStop, Point, run_sweep
 
 __all__ = ["Onset", "find_onset", "is_above"]
 
-CRITERIA = ("liquefied", "gel", "accel")
+CRITERIA = ("liquefied", "gel", "accel", "slip")
 #: early stop used by default (module-level so the default is one shared frozen object)
 DEFAULT_EARLY_STOP = EarlyStop()
 
@@ -35,7 +35,9 @@ def is_above(row: dict[str, Any], criterion: str) -> bool:
     ``liquefied``: Σ2_final < 0.9 (HL or GEL); ``gel``: regime GEL (liquefied and the
     relative acceleration std > 0.06 g); ``accel``: the relative acceleration std > 0.06 g
     alone (the intruder slides on the grains, Γ > Γ_GE; used for dry beds, where Σ2 is not
-    monotonic in Γ).
+    monotonic in Γ); ``slip``: the bed's median permanent displacement exceeds
+    :data:`~seisliq.dem.sweep.SLIP_ONSET` grain diameters per cycle (the grains slide, eq 1a;
+    a property of the bed alone, the same rule with or without water).
     """
     if row["regime"] == "guard":
         raise ValueError(f"run at Γ = {row['gamma']:g} stopped by the guard: {row['error']}")
@@ -45,6 +47,14 @@ def is_above(row: dict[str, Any], criterion: str) -> bool:
         return row["regime"] == "GEL"
     if criterion == "accel":
         return bool(row["accel_std_g"] > ACCEL_GEL_G)
+    if criterion == "slip":
+        slip = row.get("bed_slip", float("nan"))
+        if not math.isfinite(slip):
+            raise ValueError(
+                f"run at Γ = {row['gamma']:g} has no bed_slip (a table of an older version, or "
+                "a run shorter than two cycles after the ramp): rerun it"
+            )
+        return bool(slip > SLIP_ONSET)
     raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
 
 
@@ -118,7 +128,8 @@ def find_onset(
     lo, hi : float       initial bracket, 0 < lo < hi; widened by ×/÷ 3 up to ``max_expand``
                          times when it does not contain the transition
     results : path       results table of the runs (resumable)
-    criterion : str      "liquefied" (rigid→HL/GEL, Γ_L) or "gel" (→GEL, Γ_GE)
+    criterion : str      "liquefied" (rigid→HL/GEL, Γ_L), "gel" (→GEL, Γ_GE), "accel" or
+                         "slip" (see :func:`is_above`; "slip" runs without early stop)
     rtol : float         stop when hi/lo < 1 + rtol, > 0
 
     Returns
@@ -133,6 +144,9 @@ def find_onset(
         raise ValueError(f"rtol must be > 0, got {rtol!r}")
     if not frequency > 0:
         raise ValueError(f"frequency must be > 0 Hz, got {frequency!r}")
+    if criterion == "slip":
+        # the creep rate is read over the whole run: an early stop on Σ2 would shorten it
+        early_stop = None
     lo0, hi0 = float(lo), float(hi)
     seen: dict[float, dict[str, Any]] = {}
 

@@ -1,0 +1,102 @@
+"""Bed slip and buoyant-weight ratio (issue 4): the onset rule shared by dry and wet beds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from tests_dem_scenes import tiny_scene
+
+from seisliq.dem import sweep, threshold
+from seisliq.dem.prepare import make_engine, prepare
+
+
+def test_period_means_remove_the_oscillation():
+    """Positions x = x0 + v t + a sin(ωt): the period means move by exactly v per cycle."""
+    n_per, ng, d = 20, 3, 0.004
+    drift = np.array([0.0, 0.01, 0.05]) * d  # per cycle
+    pm = sweep._PeriodMeans(n_per, first_sample=4, ng=ng)
+    for i in range(1, 4 + 7 * n_per + 5):  # a ramp of 4 samples, 7 full cycles, a partial one
+        ph = i / n_per
+        pos = np.zeros((ng, 2))
+        pos[:, 0] = 0.02 + drift * ph + 0.5 * d * np.sin(2 * np.pi * ph)
+        pos[:, 1] = 0.01 + 0.3 * d * np.cos(2 * np.pi * ph)
+        pm.add(i, pos)
+    assert pm.cycles == 6
+    slip, deep, top = pm.slip(np.array([0.001, 0.002, 0.02]), surface=0.016, d=d)
+    assert slip == pytest.approx(0.01, abs=1e-12)  # median of 0, 0.01, 0.05
+    assert deep == pytest.approx(0.005, abs=1e-12)  # grains 0 and 1 start in the bottom half
+    assert top == pytest.approx(0.05, abs=1e-12)
+    # fewer than two full cycles after the ramp: no slip rate
+    short = sweep._PeriodMeans(n_per, first_sample=0, ng=ng)
+    for i in range(1, n_per + 3):
+        short.add(i, np.zeros((ng, 2)))
+    assert all(math.isnan(v) for v in short.slip(np.zeros(ng), 0.016, d))
+
+
+def test_weight_ratio_is_archimedes():
+    """Σ(m − ρ_w V_im)/Σm: a grain deep under water counts (ρ_g − ρ_w)/ρ_g, a grain cut in
+    half by the level half of its volume's buoyancy, a grain above the water its weight."""
+    sc = sweep.scene_for_water(tiny_scene(), "saturated")
+    r = 0.002
+    level = 0.01
+    pos = np.array([[0.01, 0.003], [0.02, level], [0.03, 0.017], [0.04, 0.004]])
+    rad = np.full(4, r)
+    dens = np.array([1050.0, 1050.0, 1050.0, 1030.0])  # the last body is an "intruder"
+    e = make_engine(sc, rad, pos, dens, 3, level)
+    m = dens * np.pi * r**2 * e.physics.thickness
+    vw = 1000.0 * np.pi * r**2 * e.physics.thickness
+    expect = (m[0] - vw + m[1] - vw / 2 + m[2] + m[3] - vw) / m.sum()
+    assert sweep.weight_ratio(e) == pytest.approx(expect, rel=1e-12)
+    # every grain under water, no intruder: eq 1a's (ρ_g − ρ_w)/ρ_g exactly
+    e2 = make_engine(sc, rad[:2], pos[:2] * [1, 0] + [0, 0.003], dens[:2], 2, level)
+    assert sweep.weight_ratio(e2) == pytest.approx(50 / 1050, rel=1e-12)
+    dry = make_engine(sweep.scene_for_water(tiny_scene(), "dry"), rad, pos, dens, 3, 0.0)
+    assert sweep.weight_ratio(dry) == 1.0
+
+
+def test_is_above_slip():
+    row = {"gamma": 0.1, "regime": "rigid", "bed_slip": 2 * sweep.SLIP_ONSET}
+    assert threshold.is_above(row, "slip")
+    assert not threshold.is_above({**row, "bed_slip": 0.5 * sweep.SLIP_ONSET}, "slip")
+    with pytest.raises(ValueError, match="no bed_slip"):
+        threshold.is_above({**row, "bed_slip": float("nan")}, "slip")
+
+
+def test_append_to_a_table_of_an_older_version(tmp_path):
+    """A results table written before the bed-slip columns keeps its rows when a run is
+    appended: it is rewritten under today's header, the old rows' new cells empty."""
+    p = tmp_path / "r.csv"
+    old_cols = [c for c in sweep.COLUMNS if not c.startswith(("bed_slip", "weight_ratio"))]
+    old = {c: "" for c in old_cols}
+    old.update(water="dry", gamma="0.3", frequency="5.0", regime="GEL", scene_key="k")
+    old.update(sigma2_final="0.8", n_grains="52", steps="7", stopped_early="0")
+    p.write_text(",".join(old_cols) + "\n" + ",".join(old[c] for c in old_cols) + "\n")
+    new = {c: "" for c in sweep.COLUMNS}
+    new.update(water="dry", gamma=0.6, frequency=5.0, regime="GEL", scene_key="k")
+    new.update(bed_slip=0.02, weight_ratio=1.0, n_grains=52, steps=9, stopped_early=False)
+    sweep.append_row(p, new)
+    assert p.read_text().split("\n", 1)[0] == ",".join(sweep.COLUMNS)
+    a, b = sweep.read_results(p)
+    assert (a["gamma"], a["sigma2_final"], a["steps"]) == (0.3, 0.8, 7)
+    assert math.isnan(a["bed_slip"])
+    assert (b["gamma"], b["bed_slip"], b["weight_ratio"]) == (0.6, 0.02, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("water", "gamma", "slides"),
+    [
+        ("dry", 0.05, False),  # Γ ≪ μ_eff: a dry bed is rigid (eq 1, ρ_w = 0)
+        ("dry", 0.6, True),  # Γ = the interparticle μ > μ_eff: it slides
+        ("immersed", 0.05, True),  # Γ ≫ 0.048 μ_eff: the same bed under water slides (eq 1a)
+    ],
+)
+def test_bed_slip_separates_rigid_and_sliding_beds(water, gamma, slides):
+    """The bed-slip rule on the 5 cm bed (5 cycles at 5 Hz): measured margins are ≥ 8× on
+    either side of SLIP_ONSET (dry 0.05: 1e-5, dry 0.6: 0.024, immersed 0.05: 0.05)."""
+    sc = sweep.scene_for_water(tiny_scene(), water).replace(shaking={"gamma": gamma})
+    r = sweep.shake(sc, prepare(sc))
+    assert (r["bed_slip"] > sweep.SLIP_ONSET) is slides
+    assert min(r["bed_slip_deep"], r["bed_slip_top"]) <= r["bed_slip"] * 1.5 + 1e-12
+    assert r["weight_ratio"] == (1.0 if water == "dry" else pytest.approx(0.045, abs=0.003))
