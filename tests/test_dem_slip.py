@@ -100,3 +100,51 @@ def test_bed_slip_separates_rigid_and_sliding_beds(water, gamma, slides):
     assert (r["bed_slip"] > sweep.SLIP_ONSET) is slides
     assert min(r["bed_slip_deep"], r["bed_slip_top"]) <= r["bed_slip"] * 1.5 + 1e-12
     assert r["weight_ratio"] == (1.0 if water == "dry" else pytest.approx(0.045, abs=0.003))
+
+
+def test_shake_dt_fraction_keeps_the_packing():
+    """numerics.shake_dt_fraction shakes one settled packing with another dt: the
+    preparation key is unchanged, dt scales exactly, the step count with it."""
+    base = sweep.scene_for_water(tiny_scene(), "dry").replace(shaking={"duration": 0.2})
+    fine = base.replace(numerics={"shake_dt_fraction": 0.01})
+    assert fine.preparation_key() == base.preparation_key()
+    assert sweep.scene_key(fine) != sweep.scene_key(base)  # their runs go to their own tables
+    with pytest.raises(ValueError, match=r"numerics.shake_dt_fraction.*\[0, 1\]"):
+        base.replace(numerics={"shake_dt_fraction": 1.5})
+    e = prepare(base)
+    state = e.pos.copy()
+    r0 = sweep.shake(base, prepare(base))
+    e.pos[:] = state
+    r1 = sweep.shake(fine, e)
+    assert r1["dt"] == pytest.approx(r0["dt"] * 0.01 / base.numerics.dt_fraction, rel=1e-12)
+    assert r1["steps"] == pytest.approx(2 * r0["steps"], rel=0.02)
+    with pytest.raises(ValueError, match="fraction out of domain"):
+        e.set_dt_fraction(0.0)
+
+
+def test_onset_study_errors_and_packing_guard(monkeypatch, tmp_path):
+    from seisliq.dem import convergence
+    from seisliq.dem.threshold import Onset
+
+    gammas = {0.01: 0.0150, 0.02: 0.0156, 0.04: 0.0180}
+
+    def fake(sc, water, f, lo, hi, results, **kw):
+        g = gammas[sc.numerics.shake_dt_fraction]
+        row = {"steps": 1000, "wall_s": 1.0}
+        return Onset(water, f, kw["criterion"], g / 1.05, g * 1.05, 4, 4.0, 9, 9.0, [row] * 4)
+
+    monkeypatch.setattr(threshold, "find_onset", fake)
+    S = convergence.Setting
+    ref = S("dt/100", numerics={"shake_dt_fraction": 0.01})
+    sets = [S("dt/50", numerics={"shake_dt_fraction": 0.02})]
+    sets.append(S("dt/25", numerics={"shake_dt_fraction": 0.04}))
+    rows = convergence.onset_study(tiny_scene(), sets, ref, tmp_path)
+    assert [r["label"] for r in rows] == ["dt/100", "dt/50", "dt/25"]
+    assert rows[0]["error_gamma_l"] == 0.0
+    assert rows[1]["error_gamma_l"] == pytest.approx(0.04, rel=1e-9)
+    assert rows[2]["error_gamma_l"] == pytest.approx(0.2, rel=1e-9)
+    assert rows[1]["steps"] == 4000
+    with pytest.raises(ValueError, match="changes the packing"):
+        convergence.onset_study(
+            tiny_scene(), [S("k", numerics={"dt_fraction": 0.04})], ref, tmp_path
+        )

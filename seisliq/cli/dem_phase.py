@@ -65,7 +65,9 @@ def register(dem_subparsers) -> None:
     on.add_argument("--lo", type=float, required=True, help="initial bracket, low Γ")
     on.add_argument("--hi", type=float, required=True, help="initial bracket, high Γ")
     on.add_argument(
-        "--criterion", choices=("liquefied", "gel", "accel", "slip"), default="liquefied"
+        "--criterion",
+        choices=("liquefied", "gel", "accel", "slip", "slip_deep"),
+        default="liquefied",
     )
     on.add_argument("--rtol", type=float, default=0.15, help="stop when hi/lo < 1 + rtol")
     on.add_argument("-o", "--output", required=True, help="results CSV of the runs")

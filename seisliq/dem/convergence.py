@@ -20,7 +20,7 @@ import numpy as np
 from .scene import Scene
 from .sweep import scene_for_water, shake
 
-__all__ = ["Setting", "evaluate", "pareto_front", "study"]
+__all__ = ["Setting", "evaluate", "onset_study", "pareto_front", "study"]
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,79 @@ def study(
     for r in rows:
         r["error_sigma2"] = abs(r["sigma2_final"] - ref["sigma2_final"])
         r["speedup"] = ref["wall_s"] / r["wall_s"] if r["wall_s"] > 0 else float("nan")
+    return rows
+
+
+def onset_study(
+    base: Scene,
+    settings: Sequence[Setting],
+    reference: Setting,
+    results_dir: str | Path,
+    *,
+    water: str = "saturated",
+    criterion: str = "liquefied",
+    frequency: float = 5.0,
+    bracket: tuple[float, float] = (0.01, 0.03),
+    rtol: float = 0.2,
+    jobs: int = 1,
+    states_dir: str | Path | None = None,
+    log=None,
+) -> list[dict[str, Any]]:
+    """Error of the onset Γ_L against a reference setting, on one settled packing.
+
+    A setting should change only what does not re-prepare the bed (``numerics.
+    shake_dt_fraction``, ``shaking.duration``), so that every onset is measured on the same
+    packing and the difference is numerical, not packing noise. Each onset is a threshold
+    search (:func:`seisliq.dem.threshold.find_onset`) whose runs go to their own resumable
+    table in ``results_dir``; ``error_gamma_l`` is |Γ_L − Γ_L,ref|/Γ_L,ref, ``wall_s`` the
+    run time of the search.
+    """
+    from .threshold import find_onset
+
+    say = log or (lambda m: None)
+    rows = []
+    for s in [reference, *settings]:
+        sc = s.apply(base)
+        if sc.preparation_key() != base.preparation_key():
+            raise ValueError(
+                f"setting {s.label!r} changes the packing (preparation key): use "
+                "numerics.shake_dt_fraction or shaking.duration"
+            )
+        safe = "".join(ch if ch.isalnum() else "_" for ch in s.label)
+        o = find_onset(
+            sc,
+            water,
+            frequency,
+            *bracket,
+            Path(results_dir) / f"onset_{water}_{criterion}_{safe}.csv",
+            criterion=criterion,
+            rtol=rtol,
+            jobs=jobs,
+            states_dir=states_dir,
+            log=log,
+        )
+        steps = int(sum(r["steps"] for r in o.rows))
+        rows.append(
+            {
+                "label": s.label,
+                "water": water,
+                "criterion": criterion,
+                "seed": sc.numerics.seed,
+                "shake_dt_fraction": sc.numerics.shake_dt_fraction or sc.numerics.dt_fraction,
+                "duration": sc.shaking.duration,
+                "gamma_l": o.gamma,
+                "lo": o.lo,
+                "hi": o.hi,
+                "runs": o.runs,
+                "steps": steps,
+                "wall_s": o.wall_s,
+            }
+        )
+        say(f"{s.label}: Γ_L = {o.gamma:.4g} [{o.lo:.4g}, {o.hi:.4g}], {o.wall_s:.0f} s")
+    ref = rows[0]["gamma_l"]
+    for r in rows:
+        r["error_gamma_l"] = abs(r["gamma_l"] - ref) / ref
+        r["bracket_rel"] = (r["hi"] - r["lo"]) / r["gamma_l"]
     return rows
 
 

@@ -266,6 +266,13 @@ class Engine:
         par[K.P_KE_LIMIT] = KE_GUARD_FACTOR * (scale + ke)
         self.par = par
 
+    def set_dt_fraction(self, fraction: float) -> None:
+        """Time step dt = ``fraction`` × the shortest contact time, from now on."""
+        if not (0 < fraction <= 1):
+            raise ValueError(f"fraction out of domain: allowed in (0, 1], got {fraction!r}")
+        self.dt = float(fraction) * self.shortest_contact_time()
+        self._set_par()
+
     def set_physics(self, **changes: float | bool) -> None:
         """Change physics scalars (water level, shaking, ...) between two runs."""
         self.physics = replace(self.physics, **changes)

@@ -100,6 +100,9 @@ class Numerics:
     max_overlap: float = 0.1  #: guard: overlap / smaller radius [-]
     skin: float = 0.2  #: neighbour-list skin / mean diameter [-]
     threads: int = 1  #: numba threads for the pair forces
+    #: dt of the shaking as a fraction of the contact time; 0: ``dt_fraction`` (the settling
+    #: one). Not part of the preparation key: one settled packing shaken with several dt
+    shake_dt_fraction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -146,7 +149,7 @@ class Scene:
         d = self.as_dict()
         d.pop("shaking")
         num = d["numerics"]
-        for k in ("output_interval", "snapshots", "threads"):
+        for k in ("output_interval", "snapshots", "threads", "shake_dt_fraction"):
             num.pop(k)
         d.pop("name")
         d["water"].pop("horizontal_gradient")
@@ -300,6 +303,12 @@ def _validate(s: Scene) -> None:
     _nonneg("shaking.duration", sh.duration)
     _nonneg("shaking.ramp", sh.ramp)
     _check(0 < nu.dt_fraction <= 1, "numerics.dt_fraction", "in (0, 1]", nu.dt_fraction)
+    _check(
+        0 <= nu.shake_dt_fraction <= 1,
+        "numerics.shake_dt_fraction",
+        "in [0, 1] (0: dt_fraction)",
+        nu.shake_dt_fraction,
+    )
     _positive("numerics.output_interval", nu.output_interval)
     _check(nu.snapshots >= 0, "numerics.snapshots", ">= 0", nu.snapshots)
     _check(nu.seed >= 0, "numerics.seed", ">= 0", nu.seed)

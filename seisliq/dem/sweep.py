@@ -314,6 +314,8 @@ def shake(
     omega = 2 * np.pi * sh.frequency
     engine.t = 0.0
     engine.steps = 0
+    if nu.shake_dt_fraction > 0:
+        engine.set_dt_fraction(nu.shake_dt_fraction)
     engine.set_physics(a0=sh.gamma * scene.gravity, omega=omega, ramp=sh.ramp)
     dt = engine.dt
     k = max(1, round(nu.output_interval / dt))
@@ -488,6 +490,8 @@ def scene_key(scene: Scene) -> str:
         d.pop(k, None)
     for k in ("snapshots", "threads"):
         d["numerics"].pop(k, None)
+    if not d["numerics"].get("shake_dt_fraction"):
+        d["numerics"].pop("shake_dt_fraction", None)  # the default: keys of older tables hold
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

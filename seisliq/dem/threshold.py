@@ -24,7 +24,7 @@ from .sweep import ACCEL_GEL_G, SLIP_ONSET, EarlyStop, Point, run_sweep
 
 __all__ = ["Onset", "find_onset", "is_above"]
 
-CRITERIA = ("liquefied", "gel", "accel", "slip")
+CRITERIA = ("liquefied", "gel", "accel", "slip", "slip_deep")
 #: early stop used by default (module-level so the default is one shared frozen object)
 DEFAULT_EARLY_STOP = EarlyStop()
 
@@ -37,7 +37,9 @@ def is_above(row: dict[str, Any], criterion: str) -> bool:
     alone (the intruder slides on the grains, Γ > Γ_GE; used for dry beds, where Σ2 is not
     monotonic in Γ); ``slip``: the bed's median permanent displacement exceeds
     :data:`~seisliq.dem.sweep.SLIP_ONSET` grain diameters per cycle (the grains slide, eq 1a;
-    a property of the bed alone, the same rule with or without water).
+    a property of the bed alone, the same rule with or without water); ``slip_deep``: the
+    same for the grains that start in the bottom half of the bed (under a dry layer sliding
+    starts at depth, eq 3a / section 4.4).
     """
     if row["regime"] == "guard":
         raise ValueError(f"run at Γ = {row['gamma']:g} stopped by the guard: {row['error']}")
@@ -47,11 +49,12 @@ def is_above(row: dict[str, Any], criterion: str) -> bool:
         return row["regime"] == "GEL"
     if criterion == "accel":
         return bool(row["accel_std_g"] > ACCEL_GEL_G)
-    if criterion == "slip":
-        slip = row.get("bed_slip", float("nan"))
+    if criterion in ("slip", "slip_deep"):
+        col = "bed_slip" if criterion == "slip" else "bed_slip_deep"
+        slip = row.get(col, float("nan"))
         if not math.isfinite(slip):
             raise ValueError(
-                f"run at Γ = {row['gamma']:g} has no bed_slip (a table of an older version, or "
+                f"run at Γ = {row['gamma']:g} has no {col} (a table of an older version, or "
                 "a run shorter than two cycles after the ramp): rerun it"
             )
         return bool(slip > SLIP_ONSET)
@@ -144,7 +147,7 @@ def find_onset(
         raise ValueError(f"rtol must be > 0, got {rtol!r}")
     if not frequency > 0:
         raise ValueError(f"frequency must be > 0 Hz, got {frequency!r}")
-    if criterion == "slip":
+    if criterion in ("slip", "slip_deep"):
         # the creep rate is read over the whole run: an early stop on Σ2 would shorten it
         early_stop = None
     lo0, hi0 = float(lo), float(hi)
