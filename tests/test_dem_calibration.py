@@ -121,3 +121,39 @@ def test_immersed_needs_the_slip_criterion(tmp_path):
         calibrate.calibrate(tiny_scene(), tmp_path / "r.csv", wet="immersed")
     with pytest.raises(ValueError, match="wet must be"):
         calibrate.calibrate(tiny_scene(), tmp_path / "r.csv", wet="dry")
+
+
+def test_wet_onset_at_the_similar_frequency(monkeypatch, tmp_path):
+    """wet_frequency: the wet search runs at that f for as many cycles as the dry one (run
+    and ramp stretched by f/f_wet); the row records both frequencies."""
+    calls = []
+
+    def fake_onset(scene, water, f, lo, hi, results, **kw):
+        calls.append((water, f, kw["duration"], scene.shaking.ramp))
+        g = 0.2 if water == "dry" else 0.0096
+        row = {"porosity": 0.19, "n_grains": 52, "duration": kw["duration"]}
+        return Onset(water, f, "slip", g / 1.02, g * 1.02, 6, 60.0, 20, 400.0, [row])
+
+    monkeypatch.setattr(calibrate, "find_onset", fake_onset)
+    monkeypatch.setattr(calibrate, "_state_weight_ratio", lambda sc, wet, res, sd: 50 / 1050)
+    base = tiny_scene().replace(shaking={"ramp": 0.2})
+    f_wet = 5.0 * math.sqrt(50 / 1050)
+    (row,) = calibrate.calibrate(
+        base,
+        tmp_path / "r.csv",
+        seeds=(1,),
+        wet="immersed",
+        wet_criterion="slip",
+        dry_criterion="slip",
+        wet_frequency=f_wet,
+        duration=2.0,
+    )
+    (dry, wet) = calls
+    assert dry == ("dry", 5.0, 2.0, 0.2)
+    assert wet[:2] == ("immersed", f_wet)
+    assert wet[2] * f_wet == pytest.approx(2.0 * 5.0, rel=1e-12)  # 10 cycles each
+    assert wet[3] * f_wet == pytest.approx(0.2 * 5.0, rel=1e-12)  # a one-cycle ramp each
+    assert (row["frequency"], row["wet_frequency"]) == (5.0, f_wet)
+    assert row["ratio"] == pytest.approx(0.048, rel=1e-9)
+    with pytest.raises(ValueError, match="wet_frequency must be > 0"):
+        calibrate.calibrate(base, tmp_path / "r.csv", wet_frequency=0.0)

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 
@@ -111,6 +112,11 @@ def register(dem_subparsers) -> None:
         choices=("liquefied", "slip"),
         default="liquefied",
         help="wet onset: Σ2 < 0.9 (default) or bed slip (needed for --wet immersed)",
+    )
+    ca.add_argument(
+        "--wet-freq",
+        help="f of the wet onset [Hz] (default --freq), or 'similar': "
+        "--freq × sqrt((ρ_g−ρ_w)/ρ_g), the dry bed's dimensionless frequency",
     )
     ca.set_defaults(handler=_calibrate)
 
@@ -234,6 +240,20 @@ def _bracket(text: str, name: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _wet_freq(args: argparse.Namespace, scene) -> float | None:
+    if args.wet_freq in (None, ""):
+        return None
+    if args.wet_freq == "similar":
+        rho_g, rho_w = scene.grains.density, scene.water.density
+        return float(args.freq * math.sqrt((rho_g - rho_w) / rho_g))
+    try:
+        return float(args.wet_freq)
+    except ValueError:
+        raise ValueError(
+            f"wet-freq: {args.wet_freq!r} must be a frequency in Hz or 'similar'"
+        ) from None
+
+
 def _calibrate(args: argparse.Namespace) -> int:
     from seisliq.dem.calibrate import calibrate, write_calibration
 
@@ -243,8 +263,9 @@ def _calibrate(args: argparse.Namespace) -> int:
         seeds = [int(v) for v in args.seeds.split(",") if v.strip()]
     except ValueError:
         raise ValueError(f"seeds: {args.seeds!r} must be integers like 1,2,3") from None
+    scene = _scene(args.scene)
     rows = calibrate(
-        _scene(args.scene),
+        scene,
         args.runs,
         frictions=frictions,
         polydispersities=polys,
@@ -257,6 +278,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         dry_criterion=args.dry_criterion,
         wet=args.wet,
         wet_criterion=args.wet_criterion,
+        wet_frequency=_wet_freq(args, scene),
         dry_bracket=_bracket(args.dry_bracket, "dry-bracket"),
         sat_bracket=_bracket(args.sat_bracket, "sat-bracket"),
         log=_log,

@@ -53,6 +53,7 @@ CAL_COLUMNS = (
     "rho_w",
     "porosity",
     "frequency",
+    "wet_frequency",
     "seeds",
     "gamma_l_dry",
     "gamma_l_dry_err",
@@ -105,6 +106,7 @@ def calibrate(
     dry_criterion: str = "accel",
     wet: str = "saturated",
     wet_criterion: str = "liquefied",
+    wet_frequency: float | None = None,
     log=None,
 ) -> list[dict[str, Any]]:
     """Measure dry and saturated onsets per material and seed; one row per material.
@@ -128,6 +130,11 @@ def calibrate(
     wet : str                the wet condition: "saturated" (water level at the grain
                              surface, default) or "immersed" (every grain under water)
     wet_criterion : str      "liquefied" (Σ2 < 0.9, section 6; default) or "slip"
+    wet_frequency : float    f [Hz] of the wet onset search (default ``frequency``). With
+                             buoyancy the grains fall 1/sqrt((ρ_g − ρ_w)/ρ_g) = 4.6× slower:
+                             the wet bed at f·sqrt((ρ_g − ρ_w)/ρ_g) has the dry bed's
+                             dimensionless frequency f·sqrt(d/g_eff). Its runs (and ramp) last
+                             the same number of cycles as the dry ones
 
     The runs of each material and seed go to their own table beside ``results``
     (``<stem>_mu<μ>_p<p>_seed<s>.csv``): a sweep table holds one scene.
@@ -143,6 +150,10 @@ def calibrate(
         )
     say = log or (lambda m: None)
     rho_w = base.water.density
+    f_wet = float(frequency if wet_frequency is None else wet_frequency)
+    if not (f_wet > 0 and math.isfinite(f_wet)):
+        raise ValueError(f"wet_frequency must be > 0 Hz, got {wet_frequency!r}")
+    stretch = float(frequency) / f_wet  # wet runs last as many cycles as the dry ones
     rows = []
     for mu in frictions:
         for p in polydispersities:
@@ -157,17 +168,22 @@ def calibrate(
                 res = Path(results)
                 res = res.with_name(f"{res.stem}_mu{mu:g}_p{p:g}_seed{seed}{res.suffix}")
                 for w, (lo, hi) in (("dry", dry_bracket), (wet, sat_bracket)):
+                    sw, fw, dw = sc, float(frequency), duration
+                    if w != "dry" and stretch != 1.0:
+                        sw = sc.replace(shaking={"ramp": sc.shaking.ramp * stretch})
+                        fw = f_wet
+                        dw = (duration if duration else sc.shaking.duration) * stretch
                     o = find_onset(
-                        sc,
+                        sw,
                         w,
-                        frequency,
+                        fw,
                         lo,
                         hi,
                         res,
                         criterion=dry_criterion if w == "dry" else wet_criterion,
                         rtol=rtol,
                         jobs=jobs,
-                        duration=duration,
+                        duration=dw,
                         states_dir=states_dir,
                         log=log,
                     )
@@ -196,6 +212,7 @@ def calibrate(
                     "rho_w": rho_w,
                     "porosity": float(np.nanmean(phi)),
                     "frequency": float(frequency),
+                    "wet_frequency": f_wet,
                     "seeds": " ".join(str(s) for s in seeds),
                     "gamma_l_dry": gd,
                     "gamma_l_dry_err": gd_e,
@@ -242,10 +259,12 @@ _TEXT = ("seeds", "wet", "dry_criterion", "wet_criterion")
 
 
 def _row_key(r: dict[str, Any]) -> tuple:
+    f_wet = r.get("wet_frequency")
     return (
         r["interparticle_friction"],
         r["polydispersity"],
         *(r.get(k) or v for k, v in _ROW_DEFAULTS.items()),
+        float(r["frequency"]) if f_wet in (None, "") or f_wet != f_wet else float(f_wet),
     )
 
 
@@ -286,6 +305,8 @@ def read_calibration(path: str | Path) -> list[dict[str, Any]]:
                 r[k] = v
         for k in ("ratio_scene", "ratio_scene_err"):
             r.setdefault(k, float("nan"))
+        if not math.isfinite(r.get("wet_frequency", float("nan"))):
+            r["wet_frequency"] = r["frequency"]
     return rows
 
 
