@@ -241,6 +241,27 @@ def test_cli_sweep_and_onset(tiny, tmp_path, capsys):
     o = json.loads(js.read_text())
     assert o["lo"] < o["hi"] <= 4 * o["lo"]  # hi/lo < 1 + rtol
     assert o["runs"] >= 3
+    assert o["seed"] == 1
+    # the bed-slip rule on another packing (--seed), dry: between Γ = 0.05 (rigid) and 0.6
+    # (sliding; test_dem_slip)
+    argv = ["onset", str(scene), "--lo", "0.01", "--hi", "1.0", "--rtol", "3", "--water", "dry"]
+    argv += [
+        "--criterion",
+        "slip",
+        "--seed",
+        "2",
+        "--duration",
+        "1",
+        "-o",
+        str(tmp_path / "s.csv"),
+    ]
+    argv += ["--json", str(js), "--states", str(d / "states")]
+    args = _cli().parse_args(argv)
+    assert args.handler(args) == 0
+    s = json.loads(js.read_text())
+    assert s["seed"] == 2
+    assert s["criterion"] == "slip"
+    assert 0.05 < s["lo"] < s["hi"] < 0.6
     bad = _cli().parse_args(["sweep", str(scene), "--gamma", "x", "--freq", "5", "-o", "y.csv"])
     with pytest.raises(ValueError, match="gamma"):
         bad.handler(bad)

@@ -77,6 +77,7 @@ def register(dem_subparsers) -> None:
     on.add_argument("--duration", type=float)
     on.add_argument("--no-early-stop", action="store_true")
     on.add_argument("--states")
+    on.add_argument("--seed", type=int, help="packing: numerics.seed (default: the scene's)")
     on.set_defaults(handler=_onset)
 
     ca = dem_subparsers.add_parser(
@@ -202,8 +203,11 @@ def _onset(args: argparse.Namespace) -> int:
     from seisliq.dem.threshold import DEFAULT_EARLY_STOP, find_onset
 
     (water,) = parse_water(args.water)[:1]
+    scene = _scene(args.scene)
+    if args.seed is not None:
+        scene = scene.replace(numerics={"seed": args.seed})
     o = find_onset(
-        _scene(args.scene),
+        scene,
         water,
         args.freq,
         args.lo,
@@ -218,6 +222,7 @@ def _onset(args: argparse.Namespace) -> int:
         log=_log,
     )
     d = o.as_dict()
+    d["seed"] = scene.numerics.seed
     if args.json:
         from pathlib import Path
 
