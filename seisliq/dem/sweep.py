@@ -506,6 +506,7 @@ def _fmt(v: Any) -> str:
 def append_row(path: str | Path, row: dict[str, Any]) -> None:
     """Append one row to the CSV results table atomically (temp file + ``os.replace``)."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     old = path.read_text(encoding="utf-8") if path.is_file() else ""
     header = old.split("\n", 1)[0].strip()
     if old and header != ",".join(COLUMNS):
