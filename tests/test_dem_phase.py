@@ -48,6 +48,12 @@ def test_phase_lines_are_the_papers_numbers():
     assert lines["L=0.02"]["gamma_l_over_mu"] == pytest.approx(50 / 1050 + 20 / 126)
     with pytest.raises(ValueError, match="bed_depth"):
         phase.phase_lines(rows)
+    # no weight_ratio in the rows: no as-built line; with it, the mean over the runs
+    assert math.isnan(lines["saturated"]["gamma_l_built_over_mu"])
+    rows[0]["weight_ratio"] = 0.062
+    rows.append({**rows[0], "weight_ratio": 0.064})
+    built = phase.phase_lines(rows, bed_depth=0.12)["saturated"]["gamma_l_built_over_mu"]
+    assert built == pytest.approx(0.063, rel=1e-12)
 
 
 def test_regime_counts_against_theory():

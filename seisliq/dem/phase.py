@@ -5,7 +5,11 @@ For each water condition of a results table the theory lines, in units of Γ/μ,
 * Γ_L/μ: 1 dry (eq 1c with no water: every contact is dry), (ρ_g − ρ_w)/ρ_g saturated or
   immersed (eq 1a, 3b), eq 3a at the bottom of the bed under a dry layer L (the smallest Γ_L);
 * Γ_GE/μ: eq 2 with the built state's initial immersion V_im(0)/V_TOT (the mean over the runs
-  of that condition; section 4.3).
+  of that condition; section 4.3);
+* Γ_L/μ *as built*: the packing's buoyant weight over its mass (``weight_ratio`` of the runs,
+  :func:`seisliq.dem.sweep.weight_ratio`): eq 1a/3a's base balance for the bed the DEM
+  actually holds (with the water level at the grain surface the top grains stick out and the
+  intruder loads the bed: 0.063 instead of 0.048). NaN for tables without that column.
 
 μ is the DEM material's *effective* (global sliding) friction (section 5.1: "interparticle
 friction coefficient is 0.6, producing a global sliding friction coefficient of μ~0.3"), from
@@ -45,7 +49,8 @@ def phase_lines(
 
     Returns
     -------
-    dict : water → {"gamma_l_over_mu", "gamma_ge_over_mu", "immersed_fraction_0"}
+    dict : water → {"gamma_l_over_mu", "gamma_ge_over_mu", "immersed_fraction_0",
+    "gamma_l_built_over_mu"}
     """
     out: dict[str, dict[str, float]] = {}
     for w in dict.fromkeys(r["water"] for r in rows):
@@ -68,7 +73,20 @@ def phase_lines(
                 if math.isfinite(f0)
                 else float("nan")
             )
-        out[w] = {"gamma_l_over_mu": gl, "gamma_ge_over_mu": gge, "immersed_fraction_0": f0}
+        wr = np.array(
+            [
+                r.get("weight_ratio") if r.get("weight_ratio") not in ("", None) else np.nan
+                for r in sub
+            ],
+            dtype=float,
+        )
+        built = float(np.nanmean(wr)) if np.isfinite(wr).any() else float("nan")
+        out[w] = {
+            "gamma_l_over_mu": gl,
+            "gamma_ge_over_mu": gge,
+            "immersed_fraction_0": f0,
+            "gamma_l_built_over_mu": built,
+        }
     return out
 
 

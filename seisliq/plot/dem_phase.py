@@ -33,6 +33,9 @@ def plot_phase(
     for i, (w, ln) in enumerate(lines.items()):
         ls = styles[i % len(styles)]
         ax.axvline(ln["gamma_l_over_mu"], color="tab:blue", ls=ls, lw=1.2, label=f"Γ_L/μ {w}")
+        built = ln.get("gamma_l_built_over_mu", float("nan"))
+        if np.isfinite(built) and abs(built - ln["gamma_l_over_mu"]) > 0.01 * built:
+            ax.axvline(built, color="tab:cyan", ls=ls, lw=1.0, label=f"Γ_L/μ {w}, bed as built")
         if np.isfinite(ln["gamma_ge_over_mu"]) and w != "dry":
             ax.axvline(
                 ln["gamma_ge_over_mu"], color="tab:red", ls=ls, lw=1.0, label=f"Γ_GE/μ {w} (eq 2)"
