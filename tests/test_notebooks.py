@@ -35,3 +35,24 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
             exec(compile(_code(cell), f"{path.name}[cell {i}]", "exec"), namespace)
         finally:
             plt.close("all")
+
+
+def test_run_notebook_script(tmp_path, monkeypatch, capsys):
+    """notebooks/run_notebook.py runs a notebook's full settings outside Jupyter (the theory
+    tour prints the paper's 3 m sinking of a six-floor building, section 7.2)."""
+    import importlib.util
+
+    import matplotlib.pyplot as plt
+
+    script = NOTEBOOKS[0].parent / "run_notebook.py"
+    spec = importlib.util.spec_from_file_location("run_notebook", script)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("SEISLIQ_SMALL", "1")
+    assert mod.main([]) == 2
+    try:
+        assert mod.main([str(NOTEBOOKS[0].parent / "theory_tour.ipynb")]) == 0
+    finally:
+        plt.close("all")
+    assert "sinking = 3.05 m" in capsys.readouterr().out
