@@ -78,16 +78,23 @@ def plot_phase(
     return fig
 
 
-def plot_speed_error(table: Sequence[dict[str, Any]], *, error: str = "error_sigma2") -> Figure:
-    """Wall time against error for each numerical setting (Pareto front marked).
+def plot_speed_error(
+    table: Sequence[dict[str, Any]],
+    *,
+    error: str = "error_sigma2",
+    cost: str = "wall_s",
+    cost_label: str = "wall time per run [s]",
+) -> Figure:
+    """Cost against error for each numerical setting (Pareto front marked).
 
     Parameters
     ----------
-    table : sequence of dict  rows with ``label``, ``wall_s`` and the ``error`` column
+    table : sequence of dict  rows with ``label``, the ``cost`` and the ``error`` column
+    cost : str                column of the cost (``wall_s``; ``steps`` for a deterministic one)
     """
     fig = Figure(figsize=(6.5, 4.5), layout="constrained")
     ax = fig.subplots()
-    w = np.array([r["wall_s"] for r in table], dtype=float)
+    w = np.array([r[cost] for r in table], dtype=float)
     e = np.array([r[error] for r in table], dtype=float)
     ax.scatter(w, e, color="tab:blue")
     for r, x, y in zip(table, w, e, strict=True):
@@ -100,7 +107,7 @@ def plot_speed_error(table: Sequence[dict[str, Any]], *, error: str = "error_sig
             front.append(i)
     ax.plot(w[front], e[front], color="tab:red", lw=1, label="Pareto front")
     ax.set_xscale("log")
-    ax.set_xlabel("wall time per run [s]")
+    ax.set_xlabel(cost_label)
     ax.set_ylabel(error.replace("_", " "))
     ax.legend(fontsize=8)
     return fig
