@@ -33,6 +33,7 @@ from .observe import (
     FINAL_FRACTION,
     REGIME_NAMES,
     _medium_velocity,
+    _segment,
     atomic_write,
     emerged_area,
     isostatic_immersed_area,
@@ -242,11 +243,7 @@ def weight_ratio(engine) -> float:
         return 1.0
     p = engine.physics
     r = engine.radius
-    s = np.clip(p.level - (engine.pos[:, 1] - r), 0.0, 2 * r)
-    h = r - s
-    seg = r * r * np.arccos(np.clip(h / r, -1.0, 1.0)) - h * np.sqrt(
-        np.maximum(0.0, 2 * r * s - s * s)
-    )
+    seg = _segment(r, p.level - (engine.pos[:, 1] - r))
     return float(np.sum(m - p.rho_w * p.thickness * seg) / np.sum(m))
 
 
