@@ -108,12 +108,21 @@ def test_calibration_rows_by_wet_condition(tmp_path):
     # an old table: no wet / criteria / ratio_scene columns
     old = tmp_path / "old.csv"
     cols = [c for c in calibrate.CAL_COLUMNS if c not in calibrate._TEXT[1:]]
-    cols = [c for c in cols if not c.startswith("ratio_scene")]
+    cols = [c for c in cols if not c.startswith("ratio_scene") and c != "wet_frequency"]
     old.write_text(",".join(cols) + "\n" + ",".join(str(sat[c]) for c in cols) + "\n")
     (r,) = calibrate.read_calibration(old)
     defaults = ("saturated", "accel", "liquefied")
     assert (r["wet"], r["dry_criterion"], r["wet_criterion"]) == defaults
     assert math.isnan(r["ratio_scene"])
+    assert r["wet_frequency"] == r["frequency"]
+    # the same material and wet condition at another wet frequency: chosen by wet_frequency
+    calibrate.write_calibration([dict(imm, mu_eff=0.29, wet_frequency=1.09)], path)
+    assert calibrate.soil_from_calibration(path, wet="immersed").mu == 0.31
+    assert calibrate.soil_from_calibration(path, wet="immersed", wet_frequency=1.09).mu == 0.29
+    # two rows that differ only by their rules: ambiguous, an error
+    calibrate.write_calibration([dict(imm, wet_criterion="liquefied", mu_eff=0.4)], path)
+    with pytest.raises(ValueError, match="2 rows"):
+        calibrate.soil_from_calibration(path, wet="immersed")
 
 
 def test_immersed_needs_the_slip_criterion(tmp_path):

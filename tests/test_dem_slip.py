@@ -28,6 +28,16 @@ def test_period_means_remove_the_oscillation():
     assert slip == pytest.approx(0.01, abs=1e-12)  # median of 0, 0.01, 0.05
     assert deep == pytest.approx(0.005, abs=1e-12)  # grains 0 and 1 start in the bottom half
     assert top == pytest.approx(0.05, abs=1e-12)
+    # blocks of n_per samples that span 0.95 of a period (n_per·out_dt·f): per-period rate
+    pm95 = sweep._PeriodMeans(n_per, first_sample=4, ng=ng, block_cycles=0.95)
+    pm95.first, pm95.last, pm95.cycles = pm.first, pm.last, pm.cycles
+    assert pm95.slip(np.zeros(ng), 0.016, d)[0] == pytest.approx(0.01 / 0.95, abs=1e-12)
+    # 3 samples per cycle do not average the oscillation out: no slip rate
+    few = sweep._PeriodMeans(3, first_sample=0, ng=ng)
+    for i in range(1, 3 * 5):
+        few.add(i, np.zeros((ng, 2)))
+    assert few.cycles >= 1
+    assert math.isnan(few.slip(np.zeros(ng), 0.016, d)[0])
     # fewer than two full cycles after the ramp: no slip rate
     short = sweep._PeriodMeans(n_per, first_sample=0, ng=ng)
     for i in range(1, n_per + 3):
@@ -58,10 +68,19 @@ def test_weight_ratio_is_archimedes():
 
 def test_is_above_slip():
     row = {"gamma": 0.1, "regime": "rigid", "bed_slip": 2 * sweep.SLIP_ONSET}
+    row.update(bed_slip_deep=0.5 * sweep.SLIP_ONSET, stopped_early=False)
     assert threshold.is_above(row, "slip")
     assert not threshold.is_above({**row, "bed_slip": 0.5 * sweep.SLIP_ONSET}, "slip")
+    # the bottom half of the bed has not slid yet
+    assert not threshold.is_above(row, "slip_deep")
+    assert threshold.is_above({**row, "bed_slip_deep": 2 * sweep.SLIP_ONSET}, "slip_deep")
     with pytest.raises(ValueError, match="no bed_slip"):
         threshold.is_above({**row, "bed_slip": float("nan")}, "slip")
+    with pytest.raises(ValueError, match="no bed_slip_deep"):
+        threshold.is_above({**row, "bed_slip_deep": float("nan")}, "slip_deep")
+    # a row another search stopped early is not a whole-run slip rate
+    with pytest.raises(ValueError, match="stopped early"):
+        threshold.is_above({**row, "stopped_early": True}, "slip")
 
 
 def test_append_to_a_table_of_an_older_version(tmp_path):
@@ -73,6 +92,11 @@ def test_append_to_a_table_of_an_older_version(tmp_path):
     old.update(water="dry", gamma="0.3", frequency="5.0", regime="GEL", scene_key="k")
     old.update(sigma2_final="0.8", n_grains="52", steps="7", stopped_early="0")
     p.write_text(",".join(old_cols) + "\n" + ",".join(old[c] for c in old_cols) + "\n")
+    # read as it is: the new columns are NaN, and the netCDF export takes it
+    (only,) = sweep.read_results(p)
+    assert math.isnan(only["bed_slip"])
+    assert math.isnan(only["weight_ratio"])
+    sweep.write_table_netcdf([only], tmp_path / "old.nc")
     new = {c: "" for c in sweep.COLUMNS}
     new.update(water="dry", gamma=0.6, frequency=5.0, regime="GEL", scene_key="k")
     new.update(bed_slip=0.02, weight_ratio=1.0, n_grains=52, steps=9, stopped_early=False)
@@ -98,7 +122,9 @@ def test_bed_slip_separates_rigid_and_sliding_beds(water, gamma, slides):
     sc = sweep.scene_for_water(tiny_scene(), water).replace(shaking={"gamma": gamma})
     r = sweep.shake(sc, prepare(sc))
     assert (r["bed_slip"] > sweep.SLIP_ONSET) is slides
-    assert min(r["bed_slip_deep"], r["bed_slip_top"]) <= r["bed_slip"] * 1.5 + 1e-12
+    # the median of all grains lies between the medians of the two halves
+    lo, hi = sorted((r["bed_slip_deep"], r["bed_slip_top"]))
+    assert lo <= r["bed_slip"] <= hi
     assert r["weight_ratio"] == (1.0 if water == "dry" else pytest.approx(0.045, abs=0.003))
 
 
@@ -111,11 +137,8 @@ def test_shake_dt_fraction_keeps_the_packing():
     assert sweep.scene_key(fine) != sweep.scene_key(base)  # their runs go to their own tables
     with pytest.raises(ValueError, match=r"numerics.shake_dt_fraction.*\[0, 1\]"):
         base.replace(numerics={"shake_dt_fraction": 1.5})
-    e = prepare(base)
-    state = e.pos.copy()
     r0 = sweep.shake(base, prepare(base))
-    e.pos[:] = state
-    r1 = sweep.shake(fine, e)
+    r1 = sweep.shake(fine, e := prepare(base))
     assert r1["dt"] == pytest.approx(r0["dt"] * 0.01 / base.numerics.dt_fraction, rel=1e-12)
     assert r1["steps"] == pytest.approx(2 * r0["steps"], rel=0.02)
     with pytest.raises(ValueError, match="fraction out of domain"):

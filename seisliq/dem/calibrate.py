@@ -264,6 +264,7 @@ def _row_key(r: dict[str, Any]) -> tuple:
         r["interparticle_friction"],
         r["polydispersity"],
         *(r.get(k) or v for k, v in _ROW_DEFAULTS.items()),
+        float(r["frequency"]),
         float(r["frequency"]) if f_wet in (None, "") or f_wet != f_wet else float(f_wet),
     )
 
@@ -317,6 +318,7 @@ def soil_from_calibration(
     polydispersity: float = 0.05,
     estimate: str = "dry",
     wet: str = "saturated",
+    wet_frequency: float | None = None,
     name: str = "dem-calibrated",
 ) -> Soil:
     """A :class:`~seisliq.materials.Soil` with the DEM's calibrated effective friction.
@@ -329,6 +331,8 @@ def soil_from_calibration(
     estimate : {"dry", "saturated"}  μ from the dry onset (``mu_eff``) or from the saturated
                                   onset through eq 1a (``mu_eff_sat``)
     wet : {"saturated", "immersed"}  which calibration of the material (its wet condition)
+    wet_frequency : float, optional  the wet onset's f [Hz] (default: the row whose wet onset
+                                  was at the dry one's f); several matching rows are an error
 
     Returns
     -------
@@ -338,24 +342,36 @@ def soil_from_calibration(
         raise ValueError(f"estimate must be 'dry' or 'saturated', got {estimate!r}")
     col = "mu_eff" if estimate == "dry" else "mu_eff_sat"
     rows = read_calibration(path)
-    for r in rows:
-        if (
-            math.isclose(r["interparticle_friction"], interparticle_friction)
-            and math.isclose(r["polydispersity"], polydispersity)
-            and r["wet"] == wet
-        ):
-            return Soil(
-                name,
-                mu=r[col],
-                rho_g=r["rho_g"],
-                porosity=r["porosity"],
-                rho_w=r["rho_w"],
-                source=(
-                    f"DEM calibration {path}: {estimate} onset, μ_eff = {r[col]:.3g} ± "
-                    f"{r[col + '_err']:.2g} for interparticle μ = {interparticle_friction:g}, "
-                    f"polydispersity {polydispersity:g}"
-                ),
-            )
+    match = [
+        r
+        for r in rows
+        if math.isclose(r["interparticle_friction"], interparticle_friction)
+        and math.isclose(r["polydispersity"], polydispersity)
+        and r["wet"] == wet
+        and math.isclose(
+            r["wet_frequency"], r["frequency"] if wet_frequency is None else wet_frequency
+        )
+    ]
+    if len(match) > 1:
+        raise ValueError(
+            f"calibration: {len(match)} rows of {path} match interparticle_friction="
+            f"{interparticle_friction:g}, polydispersity={polydispersity:g}, wet={wet!r} "
+            "(other frequencies or rules): keep one per material and condition"
+        )
+    if match:
+        (r,) = match
+        return Soil(
+            name,
+            mu=r[col],
+            rho_g=r["rho_g"],
+            porosity=r["porosity"],
+            rho_w=r["rho_w"],
+            source=(
+                f"DEM calibration {path}: {estimate} onset, μ_eff = {r[col]:.3g} ± "
+                f"{r[col + '_err']:.2g} for interparticle μ = {interparticle_friction:g}, "
+                f"polydispersity {polydispersity:g}"
+            ),
+        )
     have = ", ".join(
         f"(μ={r['interparticle_friction']:g}, p={r['polydispersity']:g}, {r['wet']})" for r in rows
     )

@@ -254,12 +254,16 @@ class _PeriodMeans:
     the two is the permanent (plastic) displacement of each grain.
     """
 
-    def __init__(self, n_per: int, first_sample: int, ng: int):
+    #: fewer samples per cycle than this do not average the elastic oscillation out: no slip
+    MIN_SAMPLES = 4
+
+    def __init__(self, n_per: int, first_sample: int, ng: int, block_cycles: float = 1.0):
         self.n_per, self.first_sample = max(1, n_per), first_sample
+        self.block_cycles = float(block_cycles)  # n_per samples span this many periods
         self.acc = np.zeros((ng, 2))
         self.count = 0
         self.first = self.last = None
-        self.cycles = 0  # full cycles between the centres of first and last
+        self.cycles = 0  # blocks between the centres of first and last
 
     def add(self, i: int, pos) -> None:
         if i <= self.first_sample:
@@ -278,9 +282,9 @@ class _PeriodMeans:
 
     def slip(self, y0, surface: float, d: float) -> tuple[float, float, float]:
         """Median displacement per cycle [grain diameters]: all, bottom half, top half."""
-        if self.last is None or self.cycles < 1:
+        if self.last is None or self.cycles < 1 or self.n_per < self.MIN_SAMPLES:
             return (float("nan"),) * 3
-        dr = np.hypot(*(self.last - self.first).T) / (d * self.cycles)
+        dr = np.hypot(*(self.last - self.first).T) / (d * self.cycles * self.block_cycles)
         deep = y0 < 0.5 * surface
         return (
             float(np.median(dr)),
@@ -339,8 +343,9 @@ def shake(
     sample(0)
     surf0 = float(surf[0])
     out_dt0 = k * dt
+    n_per = max(1, round(1.0 / (sh.frequency * out_dt0)))
     periods = _PeriodMeans(
-        round(1.0 / (sh.frequency * out_dt0)), math.ceil(sh.ramp / out_dt0 - 1e-9), ng
+        n_per, math.ceil(sh.ramp / out_dt0 - 1e-9), ng, n_per * out_dt0 * sh.frequency
     )
     phi = porosity(pos0, rad, 2 * d, surf0 - 2 * d, scene.box.width)
     if not engine.physics.water:
@@ -559,8 +564,8 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
         rows = list(csv.DictReader(fh))
     for r in rows:
         for c in _NUMERIC:
-            if c in r:
-                r[c] = float(r[c]) if r[c] not in ("", None) else float("nan")
+            v = r.get(c)
+            r[c] = float(v) if v not in ("", None) else float("nan")  # absent in older tables
         for c in ("n_grains", "steps"):
             if c in r:
                 r[c] = int(float(r[c])) if r[c] not in ("", None) else 0

@@ -52,10 +52,17 @@ def is_above(row: dict[str, Any], criterion: str) -> bool:
     if criterion in ("slip", "slip_deep"):
         col = "bed_slip" if criterion == "slip" else "bed_slip_deep"
         slip = row.get(col, float("nan"))
+        if row.get("stopped_early") in (True, 1, "1", "True", "true"):
+            raise ValueError(
+                f"run at Γ = {row['gamma']:g} was stopped early (a search with another "
+                f"criterion wrote it): the {criterion} rule reads the whole run; use another "
+                "results table"
+            )
         if not math.isfinite(slip):
             raise ValueError(
-                f"run at Γ = {row['gamma']:g} has no {col} (a table of an older version, or "
-                "a run shorter than two cycles after the ramp): rerun it"
+                f"run at Γ = {row['gamma']:g} has no {col}: a table of an older version (use "
+                "another results table), a run shorter than two cycles after the ramp, fewer "
+                "than 4 samples per cycle (lower numerics.output_interval) or no grains there"
             )
         return bool(slip > SLIP_ONSET)
     raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
