@@ -78,7 +78,8 @@ def test_committed_calibration_table():
     assert 0 < soil.mu < 0.6  # global sliding friction below the interparticle 0.6 (sec 5.1)
     wet = calibrate.soil_from_calibration(REPO_TABLE, estimate="saturated")
     # through eq 1a the saturated onset gives back exactly Γ_L,sat
-    assert wet.gamma_l == pytest.approx(rows[0]["gamma_l_sat"], rel=1e-12)
+    (sat,) = [r for r in rows if r["wet"] == "saturated"]
+    assert wet.gamma_l == pytest.approx(sat["gamma_l_sat"], rel=1e-12)
 
 
 def test_calibration_rows_by_wet_condition(tmp_path):

@@ -171,3 +171,16 @@ def test_onset_study_errors_and_packing_guard(monkeypatch, tmp_path):
         convergence.onset_study(
             tiny_scene(), [S("k", numerics={"dt_fraction": 0.04})], ref, tmp_path
         )
+
+
+def test_a_table_refuses_runs_of_another_duration(tmp_path):
+    """Rows are keyed by water, Γ and f: a rerun asking another duration must not reuse them."""
+    sc = tiny_scene().replace(shaking={"duration": 0.2})
+    pts = [sweep.Point(0.1, 5.0, "dry")]
+    res = tmp_path / "r.csv"
+    (row,) = sweep.run_sweep(sc, pts, res, states_dir=tmp_path / "states")
+    assert row["duration"] == 0.4  # two periods at 5 Hz (min_periods)
+    again = sweep.run_sweep(sc, pts, res, states_dir=tmp_path / "states")
+    assert again[0]["steps"] == row["steps"]  # reused
+    with pytest.raises(ValueError, match=r"duration 0\.4 s, this sweep asks 1 s"):
+        sweep.run_sweep(sc, pts, res, duration=1.0, states_dir=tmp_path / "states")

@@ -273,12 +273,16 @@ def write_calibration(rows: Sequence[dict[str, Any]], path: str | Path) -> None:
     """Write the calibration table (CSV, atomic; replaces rows of the same material)."""
     path = Path(path)
     old = read_calibration(path) if path.is_file() else []
-    keys = {_row_key(r) for r in rows}
-    kept = [r for r in old if _row_key(r) not in keys]
+    new = {_row_key(r): r for r in rows}
+    # a re-measured row takes the place of the old one; new materials go to the end
+    kept = [new.pop(_row_key(r), r) for r in old]
+    rows = list(new.values())
     buf = io.StringIO()
     w = csv.DictWriter(buf, CAL_COLUMNS, lineterminator="\n", extrasaction="ignore")
     w.writeheader()
+    counts = ("runs", "grid_runs", "n_grains")
     for r in [*kept, *rows]:
+        r = {k: (int(v) if k in counts and v == v else v) for k, v in r.items()}
         w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
 
     def write(tmp):

@@ -661,12 +661,21 @@ def run_sweep(
             f"results: {results} holds runs of another scene (scene_key {sorted(other)} != "
             f"{key}); use another results file"
         )
-    done = {point_key(r["water"], r["gamma"], r["frequency"]) for r in old}
-    todo = [p for p in dict.fromkeys(points) if p.key not in done]
-    say(f"{len(points)} runs, {len(points) - len(todo)} already in {results}, {len(todo)} to go")
     base_dur = base.shaking.duration if duration is None else float(duration)
     if not base_dur > 0:
         raise ValueError(f"duration must be > 0 s, got {base_dur}")
+    have = {point_key(r["water"], r["gamma"], r["frequency"]): r for r in old}
+    for p in points:
+        r = have.get(p.key)
+        want = run_duration(base_dur, p.frequency, min_periods)
+        if r is not None and not math.isclose(r["duration"], want, rel_tol=1e-9):
+            raise ValueError(
+                f"results: {results} holds the run {p.key} with duration {r['duration']:g} s, "
+                f"this sweep asks {want:g} s; use another results file"
+            )
+    done = set(have)
+    todo = [p for p in dict.fromkeys(points) if p.key not in done]
+    say(f"{len(points)} runs, {len(points) - len(todo)} already in {results}, {len(todo)} to go")
     sdir = Path(states_dir) if states_dir else results.parent / "states"
     if todo:
         states = prepare_states(base, sorted({p.water for p in todo}), sdir, log=say)
