@@ -534,25 +534,10 @@ def append_row(path: str | Path, row: dict[str, Any]) -> None:
     atomic_write(path, write)
 
 
-_NUMERIC = {
-    "water_depth",
-    "gamma",
-    "frequency",
-    "duration",
-    "t_end",
-    "sigma2_final",
-    "sigma1_final",
-    "accel_std_g",
-    "immersed_fraction_0",
-    "v_im_iso_fraction",
-    "porosity",
-    "bed_slip",
-    "bed_slip_deep",
-    "bed_slip_top",
-    "weight_ratio",
-    "dt",
-    "wall_s",
-}
+#: columns that are not floats: text, counts and the early-stop flag
+_TEXT = ("scene", "water", "regime", "error", "scene_key")
+_COUNTS = ("n_grains", "steps")
+_NUMERIC = frozenset(COLUMNS) - {*_TEXT, *_COUNTS, "stopped_early"}
 
 
 def read_results(path: str | Path) -> list[dict[str, Any]]:
@@ -566,7 +551,7 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
         for c in _NUMERIC:
             v = r.get(c)
             r[c] = float(v) if v not in ("", None) else float("nan")  # absent in older tables
-        for c in ("n_grains", "steps"):
+        for c in _COUNTS:
             if c in r:
                 r[c] = int(float(r[c])) if r[c] not in ("", None) else 0
         if "stopped_early" in r:
@@ -581,7 +566,7 @@ def write_table_netcdf(rows: list[dict[str, Any]], path: str | Path) -> None:
     data = {}
     for c in COLUMNS:
         vals = [r.get(c, "") for r in rows]
-        if c in _NUMERIC or c in ("n_grains", "steps"):
+        if c in _NUMERIC or c in _COUNTS:
             data[c] = ("run", np.array(vals, dtype=float))
         elif c == "stopped_early":
             data[c] = ("run", np.array([int(bool(v)) for v in vals], dtype=np.int8))
