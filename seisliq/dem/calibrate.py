@@ -373,7 +373,8 @@ def soil_from_calibration(
             source=(
                 f"DEM calibration {path}: {estimate} onset, μ_eff = {r[col]:.3g} ± "
                 f"{r[col + '_err']:.2g} for interparticle μ = {interparticle_friction:g}, "
-                f"polydispersity {polydispersity:g}"
+                f"polydispersity {polydispersity:g} ({r['wet']} bed, {r['dry_criterion']}/"
+                f"{r['wet_criterion']} rules, packings {r['seeds']})"
             ),
         )
     have = ", ".join(
