@@ -79,6 +79,7 @@ CAL_COLUMNS = (
     "n_grains",
     "duration",
     "dt_fraction",
+    "horizontal_gradient",
 )
 
 
@@ -289,6 +290,7 @@ def _calibration_row(
         "n_grains": m["n_grains"],
         "duration": all_on[0].rows[0]["duration"],
         "dt_fraction": base.numerics.dt_fraction,
+        "horizontal_gradient": "true" if base.water.horizontal_gradient else "false",
     }
 
 
@@ -304,8 +306,13 @@ def _state_weight_ratio(sc: Scene, wet: str, results: Path, states_dir) -> float
 
 
 #: how rows of older tables (before the wet condition and criteria were columns) read
-_ROW_DEFAULTS = {"wet": "saturated", "dry_criterion": "accel", "wet_criterion": "liquefied"}
-_TEXT = ("seeds", "wet", "dry_criterion", "wet_criterion")
+_ROW_DEFAULTS = {
+    "wet": "saturated",
+    "dry_criterion": "accel",
+    "wet_criterion": "liquefied",
+    "horizontal_gradient": "false",  # the walls push the water (issue 15): a row of its own
+}
+_TEXT = ("seeds", "wet", "dry_criterion", "wet_criterion", "horizontal_gradient")
 
 
 def _row_key(r: dict[str, Any]) -> tuple:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from .._jit import jit_inline
-from .contact import contact_law, wall_force
+from .contact import contact_law, unsigned_range, wall_force
 
 #: index of the floor in the wall histories; then the left and the right wall
 FLOOR = 0
@@ -103,7 +103,7 @@ def body_forces_range(lo, hi, bodies, wall_history, physics, law, a_box):
     buoy = p.rho_w * p.thickness
     worst = 0.0
     floor = 0.0
-    for i in range(lo, hi):
+    for i in unsigned_range(lo, hi):  # no negative-index branch (see .contact.unsigned_range)
         x = pos[i, 0]
         y = pos[i, 1]
         vx = vel[i, 0]

@@ -18,8 +18,27 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._jit import jit_inline
 from .containers import ContactLaw, Settings
+
+
+#: 1 as an unsigned index (``i + ONE`` stays unsigned; ``i + 1`` would be a float)
+ONE = np.uint64(1)
+
+
+@jit_inline
+def unsigned_range(lo, hi):
+    """``range(lo, hi)`` over unsigned 64-bit indices (``lo``, ``hi`` >= 0).
+
+    numba indexes an array with a signed integer through a branch for negative indices
+    (Python's wraparound), which LLVM removes only where it can prove the index >= 0: in a loop
+    from a literal 0, not from a runtime ``lo`` (a thread's chunk) nor for a partner read from
+    a list. With unsigned indices there is no such branch: a chunk's kick-drift ran 1.5x
+    faster per body, the serial pair loop (partners) faster too (docs/dem.md, Performance).
+    """
+    return range(np.uint64(lo), np.uint64(hi))
 
 
 @jit_inline

@@ -22,7 +22,7 @@ import numpy as np
 
 from .._jit import jit, jit_inline, jit_parallel, prange
 from .body_forces import body_forces, body_forces_range, shaking_acceleration
-from .contact import contact_law, disk_pair, nearest_image
+from .contact import ONE, contact_law, disk_pair, nearest_image, unsigned_range
 from .fluid import fluid_forces
 from .status import GUARD_OVERLAP, OK
 
@@ -39,7 +39,8 @@ def grain_pairs(lo, hi, bodies, pairs, law, force, torque, split, spill, spill_t
     pos, rad = bodies.position, bodies.radius
     start, partner, history = pairs.start, pairs.partner, pairs.history
     worst = 0.0
-    for i in range(lo, hi):
+    # unsigned indices (see :func:`.contact.unsigned_range`): no negative-index wraparound
+    for i in unsigned_range(lo, hi):
         xi_ = pos[i, 0]
         yi = pos[i, 1]
         vxi = vel[i, 0]
@@ -49,8 +50,8 @@ def grain_pairs(lo, hi, bodies, pairs, law, force, torque, split, spill, spill_t
         fxi = 0.0
         fyi = 0.0
         ti = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = partner[k]
+        for k in unsigned_range(start[i], start[i + ONE]):
+            j = np.uint64(partner[k])
             rj = rad[j]
             dx, dy = nearest_image(pos[j, 0] - xi_, law.period), pos[j, 1] - yi
             dvx, dvy = vel[j, 0] - vxi, vel[j, 1] - vyi
@@ -61,7 +62,7 @@ def grain_pairs(lo, hi, bodies, pairs, law, force, torque, split, spill, spill_t
                 fxi += fx
                 fyi += fy
                 ti += ri * ft
-                if j < split:
+                if j < np.uint64(split):
                     force[j, 0] -= fx
                     force[j, 1] -= fy
                     torque[j] += rj * ft
@@ -89,8 +90,8 @@ def intruder_pairs(bodies, b, pairs, law):
     yb = pos[b, 1]
     rb = rad[b]
     wrb = omg[b] * rb
-    for k in range(pairs.intruder_count[0]):
-        j = partner[k]
+    for k in unsigned_range(0, pairs.intruder_count[0]):
+        j = np.uint64(partner[k])
         rj = rad[j]
         dx, dy = nearest_image(pos[j, 0] - xb, law.period), pos[j, 1] - yb
         dvx, dvy = vel[j, 0] - vel[b, 0], vel[j, 1] - vel[b, 1]
@@ -148,9 +149,9 @@ def _grain_pairs_chunk(lo, hi, bodies, wall_history, pairs, physics, law, wall_l
     """
     start, partner = pairs.start, pairs.partner
     reach = hi - 1
-    for k in range(start[lo], start[hi]):
+    for k in unsigned_range(start[lo], start[hi]):
         reach = max(reach, partner[k])
-    for j in range(hi, reach + 1):
+    for j in unsigned_range(hi, reach + 1):
         fb[j, 0] = 0.0
         fb[j, 1] = 0.0
         tb[j] = 0.0

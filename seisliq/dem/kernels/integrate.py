@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, jit_inline, jit_parallel, prange
+from .contact import unsigned_range
 from .fluid import fluid_advance
 from .forces import compute_forces, compute_forces_parallel
 from .neighbours import rebuild
@@ -60,7 +61,7 @@ def _kick_drift_range(lo, hi, bodies, position_at_build, dt, rebuild_distance2, 
     vpred, wpred = bodies.predicted_velocity, bodies.predicted_angular_velocity
     half = 0.5 * dt
     need = False
-    for i in range(lo, hi):
+    for i in unsigned_range(lo, hi):  # no negative-index branch (see .contact.unsigned_range)
         ax = frc[i, 0] * inv_mass[i]
         ay = frc[i, 1] * inv_mass[i]
         aw = trq[i] * inv_inertia[i]
