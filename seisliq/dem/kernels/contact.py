@@ -23,7 +23,6 @@ import numpy as np
 from .._jit import jit_inline
 from .containers import ContactLaw, Settings
 
-
 #: 1 as an unsigned index (``i + ONE`` stays unsigned; ``i + 1`` would be a float)
 ONE = np.uint64(1)
 
