@@ -169,11 +169,13 @@ def test_rigid_porous_block_transfer_function(f_over_fc):
 
 
 # -- energy ------------------------------------------------------------------------------------
-@pytest.mark.parametrize("interval", [1, 4])
-def test_energy_balance_with_drag(interval):
+@pytest.mark.parametrize(("interval", "shear"), [(1, False), (4, False), (4, True)])
+def test_energy_balance_with_drag(interval, shear):
     """Free grains in water (no contact, no gravity) moving at 1 cm/s through it, shaken at
     5 Hz for 0.6 s: the kinetic energy gained by grains and water equals the work of the box-frame
-    pseudo-forces minus the drag dissipation, to 1 % of the dissipation."""
+    pseudo-forces minus the drag dissipation (and the shear stress's), to 1 % of the
+    dissipation. With the shear stress: a 1000× viscosity (and permeability: the same drag) so
+    that it dissipates a share that the balance can see."""
     w, level = 0.024, 0.016
     rng = np.random.default_rng(1)
     pos = lattice(w, level, 2 * D)  # gaps of 4 mm; the grains move 1.2 mm at most apart
@@ -186,7 +188,8 @@ def test_energy_balance_with_drag(interval):
         dt=2e-5,
         velocity=vel,
     )
-    fl = fluid(e, level, 3e-8, interval=interval)
+    boost = 1000.0 if shear else 1.0
+    fl = fluid(e, level, 3e-8 * boost, interval=interval, viscosity=ETA * boost, shear=shear)
     e.set_fluid(fl)
 
     def kinetic():
@@ -196,10 +199,81 @@ def test_energy_balance_with_drag(interval):
     ke0 = kinetic()
     e.step(30000)
     assert e.contact_count() == 0
-    dissipation, work_water, work_grains = fl.energy
+    drag, work_water, work_grains, viscous = fl.energy
     gained = kinetic() - ke0
-    assert dissipation > 0.2 * abs(work_grains)  # the drag does matter here
+    dissipation = drag + viscous
+    assert dissipation > 0.1 * abs(work_grains)  # the drag (and the shear) do matter here
+    if shear:
+        assert viscous > 0.05 * drag
+    else:
+        assert viscous == 0.0
     assert abs(gained - (work_water + work_grains - dissipation)) < 0.01 * dissipation
+
+
+def _shaken_water_column(n_layers, h, nu, omega, periods, steps_per_period):
+    """Layers of clear water (Φ = 1) on the floor of a box shaken with a = A sin ωt, only the
+    pseudo-force and the shear stress acting: the box-frame velocities over the last period."""
+    fl = K.new_fluid(
+        0, D / 2, layer=h, level=n_layers * h, width=0.01, thickness=T, rho_w=RHO_W,
+        viscosity=nu * RHO_W, permeability=1.0, diameter=D, extra_pore=0.0, interval=1,
+        shear=True,
+    )  # fmt: skip
+    fl.porosity[:] = 1.0
+    fl.mass[:] = RHO_W * 0.01 * T * h
+    dt = 2 * np.pi / omega / steps_per_period
+    amp = 1.0
+    last = []
+    for n in range(periods * steps_per_period):
+        t = (n + 0.5) * dt
+        fl.velocity[:] -= amp * np.sin(omega * t) * dt  # the box-frame pseudo-force
+        number = K.fluid.viscous_exchange(fl, dt)
+        if n >= (periods - 1) * steps_per_period:
+            last.append((t + 0.5 * dt, fl.velocity.copy()))
+    return fl, amp, dt, number, last
+
+
+def test_shear_stress_gives_stokes_oscillating_layer():
+    """Stokes's second problem with a free surface: water of depth H on a floor oscillating as
+    V(t) = (A/ω)(1 − cos ωt), ν = 1e-6 m2/s, 5 Hz (δ = √(2ν/ω) = 0.25 mm, H = 3δ, 24 layers).
+    In the box frame u = Re[(A/ω)(1 − cosh k(H−z)/cosh kH) e^{iωt}], k = (1+i)/δ: amplitude and
+    phase of every layer after 12 periods (the start-up transient decays as e^{−0.14 ωt})
+    within 1e-2 (relative) and 1e-2 rad; second order in h/δ, first in ω dt. Momentum: what
+    the floor took equals the layers' loss (the shear between layers conserves it)."""
+    nu, omega = 1.0e-6, 2 * np.pi * 5
+    delta = math.sqrt(2 * nu / omega)
+    n_layers, H = 24, 3 * delta
+    h = H / n_layers
+    fl, amp, _dt, number, last = _shaken_water_column(n_layers, h, nu, omega, 12, 2000)
+    assert number < 0.5  # the explicit update's stability number
+    ts = np.array([t for t, _ in last])
+    us = np.array([u for _, u in last])
+    measured = 2 * np.mean(us * np.exp(-1j * omega * ts)[:, None], axis=0)  # û of each layer
+    z = (np.arange(n_layers) + 0.5) * h
+    k = (1 + 1j) / delta
+    expected = amp / omega * (1 - np.cosh(k * (H - z)) / np.cosh(k * H))
+    np.testing.assert_allclose(np.abs(measured), np.abs(expected), rtol=1e-2)
+    np.testing.assert_allclose(np.angle(measured), np.angle(expected), atol=1e-2)
+    assert fl.energy[3] > 0
+
+
+def test_shear_is_refused_unstable_and_without_drag():
+    s = load_scene(ROOT / "dem" / "periodic_immersed.toml")
+    with pytest.raises(ValueError, match=r"water\.shear"):
+        s.replace(water={"shear": "stokes"})
+    with pytest.raises(ValueError, match=r"water\.shear"):
+        s.replace(water={"drag": "none", "shear": "brinkman"})
+    # the shear is part of the runs' key only when on: the tables of before keep theirs
+    from seisliq.dem.sweep import scene_key
+
+    assert scene_key(s.replace(water={"shear": "none"})) == scene_key(s)
+    assert scene_key(s.replace(water={"shear": "brinkman"})) != scene_key(s)
+    assert s.replace(water={"shear": "brinkman"}).preparation_key() == s.preparation_key()
+    # explicit diffusion beyond its limit: refused by the update, not a blow-up
+    w, level = 0.024, 0.016
+    pos = lattice(w, level, 1.01 * D)
+    e = Engine(pos, np.full(len(pos), D / 2), RHO_G, physics(w, level, g=0.0), dt=2e-5)
+    with pytest.raises(DEMGuardError, match=r"shear number"):
+        e.set_fluid(fluid(e, level, 1e-3, interval=50, viscosity=1e3, shear=True))
 
 
 def test_momentum_exchanged_exactly():

@@ -360,7 +360,9 @@ class Engine:
             raise DEMGuardError(
                 f"the pore-water coupling became unstable at t = {self.t:.6g} s, step "
                 f"{self.steps}: Δt_c C (1/M + 1/M_s) = {fl.stability[0]:.3g} and dt c/m = "
-                f"{fl.stability[1]:.3g} (both must stay < {K.fluid.FLUID_STABILITY:g}); lower "
+                f"{fl.stability[1]:.3g} (both must stay < {K.fluid.FLUID_STABILITY:g}), "
+                f"shear number {fl.stability[2]:.3g} (< {0.5 * K.fluid.FLUID_STABILITY:g} with "
+                f'water.shear = "brinkman"); lower '
                 f"water.coupling_interval (now {fl.interval}), raise water.layer_thickness "
                 f"(now {fl.layer:.3g} m) or water.permeability, or lower "
                 "numerics.shake_dt_fraction"

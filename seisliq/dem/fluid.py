@@ -112,6 +112,7 @@ def fluid_for(scene: Scene, engine: Engine) -> Fluid:
         diameter=scene.grains.diameter,
         extra_pore=0.0,
         interval=w.coupling_interval,
+        shear=w.shear == "brinkman",
     )
     rmax = float(np.max(engine.radius))
     probe = new_fluid(engine.n_bodies, rmax, **args)

@@ -54,6 +54,7 @@ __all__ = [
 
 WATER_MODES = ("dry", "saturated", "immersed", "table")
 DRAG_MODELS = ("none", "darcy")
+SHEAR_MODELS = ("none", "brinkman")
 #: the water keys of the drag model: not part of a preparation key (the settling has none)
 FLUID_KEYS = (
     "drag",
@@ -62,6 +63,7 @@ FLUID_KEYS = (
     "layer_thickness",
     "coupling_interval",
     "pore_fraction",
+    "shear",
 )
 
 #: a shaking period shorter than this many time steps is not resolved: the run is refused
@@ -124,6 +126,9 @@ class Water:
     #: pore fraction the water stands for in the bed (0: the 2D packing's own, about 0.18);
     #: e.g. 0.4 for a 3D-like pore space (mass of the water and Kozeny--Carman use it)
     pore_fraction: float = 0.0
+    #: shear stress between the water layers: "none" (the layers are coupled only through
+    #: the skeleton) or "brinkman" (η/Φ on the superficial velocity; with water.drag only)
+    shear: str = "none"
 
 
 @dataclass(frozen=True)
@@ -422,6 +427,9 @@ def _validate_fluid(s: Scene) -> None:
     _nonneg("water.layer_thickness", w.layer_thickness)
     _check(w.coupling_interval >= 1, "water.coupling_interval", ">= 1", w.coupling_interval)
     _check(0 <= w.pore_fraction < 1, "water.pore_fraction", "in [0, 1)", w.pore_fraction)
+    _check(w.shear in SHEAR_MODELS, "water.shear", " | ".join(SHEAR_MODELS), w.shear)
+    if w.shear != "none":
+        _check(w.drag != "none", "water.shear", '"none" unless water.drag = "darcy"', w.shear)
     if w.drag != "none":
         _check(b.periodic, "water.drag", '"none" unless box.periodic = true', w.drag)
         _check(w.mode != "dry", "water.drag", '"none" for water.mode = "dry"', w.drag)

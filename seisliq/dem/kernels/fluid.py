@@ -27,6 +27,13 @@ drag dissipates :math:`\sum_l C_l(u_l - \bar v_l)^2 \ge 0`. Vertical buoyancy st
 :mod:`.body_forces`. Water displaced between layers when the porosity changes is not
 tracked (each layer keeps its velocity when its mass is recomputed).
 
+Optional (``shear``): the layers exchange momentum by the water's shear stress (Brinkman
+1949, Appl. Sci. Res. A1, 27, with the effective viscosity :math:`\eta/\Phi` of the
+superficial velocity :math:`q = \Phi u`, so that :math:`\tau = \eta\,\partial u/\partial z`
+in a uniform bed): :math:`\tau_{l+1/2} = (\eta/\bar\Phi)(q_{l+1} - q_l)/\Delta z`
+between layer centres, no slip on the floor (at rest in the box frame), a free surface at the
+water level. Its dissipation goes to ``energy[3]``; :func:`viscous_exchange`.
+
 A 2D disk packing has a pore fraction near 0.18; ``extra_pore`` χ adds χ times the solid area
 to each layer's pore area, so that the water's mass and the drag stand for a 3D-like pore
 space: a bulk layer of 2D pore fraction :math:`\Phi_2` then has
@@ -77,11 +84,12 @@ class Fluid(NamedTuple):
     body_coupling: NDArray  #: (n, S) c_il of those layers [kg s-1]
     #: (3,) accumulated drag dissipation Σ_l C_l (u_l − v̄_l)² dt, work of the box-frame
     #: pseudo-force on the water (at each update, −M_l Δv_box times the mean of u_l before and
-    #: after) and on the bodies (Σ −m_i a_box v_i dt) since the fluid was set [J]
+    #: after) and on the bodies (Σ −m_i a_box v_i dt), and the shear stress's dissipation
+    #: (``shear``), since the fluid was set [J]
     energy: NDArray
     box_velocity: NDArray  #: (2,) box velocity ∫a dt since the start, and since the update
     counter: NDArray  #: (2,) int64: steps since the last update, updates so far
-    stability: NDArray  #: (2,) largest x_l and dt C_l/M_s,l of the last update [-]
+    stability: NDArray  #: (3,) largest x_l, dt C_l/M_s,l and shear number of the last update [-]
     layer: float  #: layer thickness h [m]
     level: float  #: water level [m]
     width: float  #: box width (the period) [m]
@@ -92,6 +100,7 @@ class Fluid(NamedTuple):
     diameter: float  #: grain diameter of Kozeny--Carman [m]
     extra_pore: float  #: χ, pore area added per unit solid area [-]
     interval: int  #: steps of the grains per update of the water
+    shear: bool = False  #: the layers' shear stress (Brinkman), see the module docstring
 
 
 def new_fluid(
@@ -108,6 +117,7 @@ def new_fluid(
     diameter: float,
     extra_pore: float,
     interval: int,
+    shear: bool = False,
 ) -> Fluid:
     """A fluid at rest in the box frame (layers set at the first :func:`fluid_update`)."""
     n_layers = max(1, math.ceil(level / layer - 1e-12))
@@ -125,10 +135,10 @@ def new_fluid(
         body_layer=np.zeros(n_bodies, dtype=np.int64),
         body_area=np.zeros((n_bodies, span)),
         body_coupling=np.zeros((n_bodies, span)),
-        energy=np.zeros(3),
+        energy=np.zeros(4),
         box_velocity=np.zeros(2),
         counter=np.zeros(2, dtype=np.int64),
-        stability=np.zeros(2),
+        stability=np.zeros(3),
         layer=float(layer),
         level=float(level),
         width=float(width),
@@ -139,6 +149,7 @@ def new_fluid(
         diameter=float(diameter),
         extra_pore=float(extra_pore),
         interval=int(interval),
+        shear=bool(shear),
     )
 
 
@@ -194,6 +205,60 @@ def _layer_areas(bodies, fl):
 
 
 @jit
+def viscous_exchange(fl, span, apply=True):
+    """The shear stress's momentum exchange between the layers over ``span`` seconds (explicit,
+    with the velocities before it): adds it to ``fl.velocity`` and its dissipation to
+    ``fl.energy[3]`` (``apply``; else changes nothing); returns its stability number, the
+    largest span Σ(η_e W t/Δz)/M_l over the layers (explicit diffusion: :func:`fluid_update`
+    refuses it from FLUID_STABILITY/2).
+
+    Layer l spans [l h, min((l+1) h, level)]; centres Δz apart, the floor half a layer below
+    the first centre (no slip, u = 0 in the box frame), nothing above the top (free surface).
+    """
+    n_layers = fl.velocity.shape[0]
+    h, level = fl.layer, fl.level
+    wt = fl.width * fl.thickness
+    u, phi, mass = fl.velocity, fl.porosity, fl.mass
+    force = np.zeros(n_layers)
+    conduct = np.zeros(n_layers)  # Σ of the faces' η_e W t / Δz of each layer
+    for q in range(n_layers):  # face q: below layer q (q = 0: the floor)
+        hq = max(min(h, level - q * h), 0.0)
+        if q == 0:
+            dz = 0.5 * hq
+            if not dz > 0.0:
+                continue
+            g = fl.viscosity * wt / dz  # η_e Φ_0 = η: the floor's q = 0
+            tau = -g * u[0]
+            force[0] += tau
+            conduct[0] += g
+            continue
+        hp = max(min(h, level - (q - 1) * h), 0.0)
+        dz = 0.5 * (hp + hq)
+        if not dz > 0.0:
+            continue
+        pbar = 0.5 * (phi[q - 1] + phi[q])
+        g = fl.viscosity / pbar * wt / dz
+        tau = g * (phi[q] * u[q] - phi[q - 1] * u[q - 1])  # on layer q-1, - on layer q
+        force[q - 1] += tau
+        force[q] -= tau
+        conduct[q - 1] += g * phi[q - 1]
+        conduct[q] += g * phi[q]
+    worst = 0.0
+    diss = 0.0
+    for q in range(n_layers):
+        if mass[q] > 0.0:
+            diss -= force[q] * u[q] * span
+            worst = max(worst, span * conduct[q] / mass[q])
+    if not apply:
+        return worst
+    for q in range(n_layers):
+        if mass[q] > 0.0:
+            u[q] += span * force[q] / mass[q]
+    fl.energy[3] += diss
+    return worst
+
+
+@jit
 def fluid_update(bodies, fl, dt):
     """Take the bodies' impulses of the interval from the layers' water and add the
     pseudo-force impulse (with the layers of the last update), then recompute the layers and
@@ -213,6 +278,8 @@ def fluid_update(bodies, fl, dt):
         work -= m * dv * 0.5 * (u0 + fl.velocity[q])  # pseudo-force work, midpoint
         fl.impulse[q] = 0.0
     fl.energy[1] += work
+    if fl.shear:
+        viscous_exchange(fl, fl.interval * dt)
     _layer_areas(bodies, fl)
     chi = fl.extra_pore
     for q in range(n_layers):
@@ -244,8 +311,11 @@ def fluid_update(bodies, fl, dt):
                 worst_body = max(worst_body, dt * c / ms)
     fl.stability[0] = worst
     fl.stability[1] = worst_body
+    shear_number = viscous_exchange(fl, interval, False) if fl.shear else 0.0
+    fl.stability[2] = shear_number
     fl.counter[1] += 1
-    if not (worst < FLUID_STABILITY and worst_body < FLUID_STABILITY):
+    stable = shear_number < 0.5 * FLUID_STABILITY
+    if not (worst < FLUID_STABILITY and worst_body < FLUID_STABILITY and stable):
         return GUARD_FLUID
     return OK
 

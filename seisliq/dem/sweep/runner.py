@@ -80,6 +80,8 @@ def scene_key(scene: Scene) -> str:
     d = scene.as_dict()
     if scene.water.drag != "none":  # the water's drag model is part of what the rows share
         d["fluid"] = {k: d["water"][k] for k in FLUID_KEYS}
+        if scene.water.shear == "none":
+            d["fluid"].pop("shear")  # the keys of the tables before the option hold
     if scene.water.horizontal_gradient:  # the walls push the water: not the same runs
         d["horizontal_gradient"] = True
     for k in ("shaking", "water", "name"):
