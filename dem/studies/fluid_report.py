@@ -195,10 +195,93 @@ def coupling_table():
     print()
 
 
+def settled_sweep_table():
+    """Onset against f/f_c at 5 Hz on the packings settled to 5e-8 (``--settled --seeds``):
+    each packing's onsets over its own no-drag onset, then the mean over packings."""
+    from seisliq import theory
+
+    rows = [r for r in read("settled/sweep.csv") if float(r["frequency"]) == 5.0]
+    if not rows:
+        return
+    for r in rows:
+        r["seed"] = int(r.get("seed") or 1)
+    seeds = sorted({r["seed"] for r in rows})
+    none = {r["seed"]: float(r["gamma"]) for r in rows if r["condition"] == "none"}
+    dry = {r["seed"]: float(r["gamma"]) for r in rows if r["condition"] == "dry"}
+    targets = sorted(
+        {float(r["target_f_over_fc"]) for r in rows if r["condition"] not in ("dry", "none")}
+    )
+    print(f"### onset against f/f_c, 5 Hz, settled packings {seeds}")
+    print()
+    b = [dry[s] and none[s] / dry[s] for s in seeds if s in dry and s in none]
+    m, se = mean_se(b)
+    print(f"Γ_L,none/Γ_L,dry over {len(b)} packings: {m:.3g} ± {se:.2g} (eq 1a 0.0476)")
+    print()
+    print(
+        "| f/f_c (target) | packings | Γ_L/Γ_L,none per packing | mean ± s.e. | measured f/f_c "
+        "(mean) | `gamma_l_drag`/`gamma_l` | water/grain ratio (mean) | \\|H\\| |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    dev = {"closed form": [], "no effect": [], "dragged limit": []}
+    lim = float(theory.gamma_l_dragged(1, RHO_G, PHI) / theory.gamma_l(1, RHO_G))
+    points = []
+    for x in targets:
+        sub = [
+            r for r in rows
+            if r["condition"] not in ("dry", "none") and float(r["target_f_over_fc"]) == x
+            and r["seed"] in none
+        ]  # fmt: skip
+        ratios = [float(r["gamma"]) / none[r["seed"]] for r in sub]
+        fx = float(np.mean([float(r["f_over_fc"]) for r in sub]))
+        th = float(theory.gamma_l_drag(1, RHO_G, PHI, fx) / theory.gamma_l(1, RHO_G))
+        wg = float(np.mean([float(r["fluid_grain_ratio"]) for r in sub]))
+        m, se = mean_se(ratios)
+        for v in ratios:
+            dev["closed form"].append(v - th)
+            dev["no effect"].append(v - 1.0)
+            dev["dragged limit"].append(v - lim)
+        points.append((fx, m, se, ratios, th))
+        vals = ", ".join(f"{v:.3g}" for v in ratios)
+        print(
+            f"| {x:g} | {len(ratios)} | {vals} | {m:.3f} ± {se:.2g} | {fx:.3g} | {th:.3f} | "
+            f"{wg:.3f} | {abs(theory.fluid_transfer(fx)):.3f} |"
+        )
+    print()
+    rms = {k: float(np.sqrt(np.mean(np.square(v)))) for k, v in dev.items()}
+    print(
+        "rms deviation of the packings' ratios from: "
+        + ", ".join(f"{k} {v:.3f}" for k, v in rms.items())
+    )
+    print()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
+    xs = np.logspace(-2.3, 2.3, 200)
+    ax.plot(
+        xs, [theory.gamma_l_drag(1, RHO_G, PHI, x) / theory.gamma_l(1, RHO_G) for x in xs],
+        "k-", label="gamma_l_drag / gamma_l (closed form)",
+    )  # fmt: skip
+    ax.axhline(1.0, color="tab:red", ls="--", label="no drag: the paper (eq 1a)")
+    ax.axhline(lim, color="tab:blue", ls=":", label="dragged limit μσ'_v/σ_v")
+    for fx, m, se, ratios, _ in points:
+        ax.plot([fx] * len(ratios), ratios, ".", color="0.6")
+        ax.errorbar(fx, m, yerr=se, fmt="o", color="k", capsize=3)
+    ax.set_xscale("log")
+    ax.set_xlabel("f / f_c (measured on the layers)")
+    ax.set_ylabel("Γ_L / Γ_L,no drag (same packing)")
+    ax.set_title(f"periodic immersed bed, 5 Hz, {len(seeds)} settled packings (grey: each)")
+    ax.legend(fontsize=8)
+    fig.savefig(ROOT / "docs" / "dem_fluid_sweep_settled.png", dpi=100)
+
+
 def main() -> int:
     limits_table()
     limits_table("settled/limits.csv")
     sweep_table()
+    settled_sweep_table()
     coupling_table()
     return 0
 

@@ -1,6 +1,7 @@
 """Issue 15, item 5: the bed-slip onset of the periodic immersed bed against f/f_c.
 
-One packing (seed 1 of dem/periodic_immersed.toml, water standing for Φ' = 0.4); the onset
+Packings (``--seeds``, default seed 1 of dem/periodic_immersed.toml; water standing for
+Φ' = 0.4); the onset
 (:func:`seisliq.dem.threshold.find_onset`, criterion "slip", rtol 0.15) at the frequencies
 :data:`FREQUENCIES` for
 
@@ -43,6 +44,7 @@ COLUMNS = (
     "runs",
     "wall_s",
     "fluid_grain_ratio",
+    "seed",
 )
 
 
@@ -72,7 +74,7 @@ def onset(frequency: float, condition: str, seed: int = 1, log=None) -> dict:
         water,
         frequency,
         *bracket,
-        DEST["out"] / f"sweep_{frequency:g}Hz_{name}.csv",
+        DEST["out"] / f"sweep_{frequency:g}Hz_{name}{'' if seed == 1 else f'_seed{seed}'}.csv",
         criterion="slip",
         duration=DURATION,
         states_dir=DEST["out"] / "states",
@@ -99,6 +101,7 @@ def onset(frequency: float, condition: str, seed: int = 1, log=None) -> dict:
         "runs": res.runs,
         "wall_s": res.wall_s,
         "fluid_grain_ratio": mean("fluid_grain_ratio"),
+        "seed": seed,
     }
 
 
@@ -108,8 +111,11 @@ def write(row: dict) -> None:
     if path.exists():
         with open(path, newline="") as fh:
             old = list(csv.DictReader(fh))
-    key = (f"{row['frequency']:g}", row["condition"])
-    kept = [r for r in old if (f"{float(r['frequency']):g}", r["condition"]) != key]
+
+    def key(r):  # rows of before the seed column are packing 1's
+        return f"{float(r['frequency']):g}", r["condition"], int(r.get("seed") or 1)
+
+    kept = [r for r in old if key(r) != key(row)]
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS)
         w.writeheader()
@@ -122,15 +128,17 @@ def main(argv=None) -> int:
     ap.add_argument("--frequencies", default=",".join(f"{f:g}" for f in FREQUENCIES))
     ap.add_argument("--conditions", default="dry,none," + ",".join(f"{x:g}" for x in RATIOS))
     ap.add_argument("--settled", action="store_true", help="packing settled to 5e-8")
+    ap.add_argument("--seeds", default="1", help="packings, e.g. 1,2,3,4")
     a = ap.parse_args(argv)
     if a.settled:
         DEST["out"] = OUT / "settled"
     DEST["out"].mkdir(parents=True, exist_ok=True)
     for f in (float(v) for v in a.frequencies.split(",")):
-        for c in a.conditions.split(","):
-            row = onset(f, c, log=lambda m: print(m, file=sys.stderr))
-            print(row, flush=True)
-            write(row)
+        for seed in (int(v) for v in a.seeds.split(",")):
+            for c in a.conditions.split(","):
+                row = onset(f, c, seed, log=lambda m: print(m, file=sys.stderr))
+                print(row, flush=True)
+                write(row)
     return 0
 
 
