@@ -88,7 +88,7 @@ def test_calibration_rows_by_wet_condition(tmp_path):
     base = {
         c: 1.0
         for c in calibrate.CAL_COLUMNS
-        if c not in ("seeds", "wet", "dry_criterion", "wet_criterion")
+        if c not in ("seeds", "wet", "dry_criterion", "wet_criterion", "horizontal_gradient")
     }
     base.update(interparticle_friction=0.6, polydispersity=0.05, rho_g=1050.0, rho_w=1000.0)
     base["porosity"] = 0.19
@@ -104,6 +104,12 @@ def test_calibration_rows_by_wet_condition(tmp_path):
     assert [(r["wet"], r["mu_eff"]) for r in rows] == [("saturated", 0.2), ("immersed", 0.31)]
     assert calibrate.soil_from_calibration(path).mu == 0.2
     assert calibrate.soil_from_calibration(path, wet="immersed").mu == 0.31
+    # the closed box (walls' water gradient) has rows of its own, chosen only when asked
+    calibrate.write_calibration([dict(imm, mu_eff=0.5, horizontal_gradient="true")], path)
+    assert len(calibrate.read_calibration(path)) == 3
+    assert calibrate.soil_from_calibration(path, wet="immersed").mu == 0.31
+    closed = calibrate.soil_from_calibration(path, wet="immersed", horizontal_gradient=True)
+    assert closed.mu == 0.5
     with pytest.raises(ValueError, match="wet='dry'"):
         calibrate.soil_from_calibration(path, wet="dry")
     # an old table: no wet / criteria / ratio_scene columns

@@ -380,6 +380,7 @@ def soil_from_calibration(
     estimate: str = "dry",
     wet: str = "saturated",
     wet_frequency: float | None = None,
+    horizontal_gradient: bool = False,
     name: str = "dem-calibrated",
 ) -> Soil:
     """A :class:`~seisliq.materials.Soil` with the DEM's calibrated effective friction.
@@ -394,6 +395,8 @@ def soil_from_calibration(
     wet : {"saturated", "immersed"}  which calibration of the material (its wet condition)
     wet_frequency : float, optional  the wet onset's f [Hz] (default: the row whose wet onset
                                   was at the dry one's f); several matching rows are an error
+    horizontal_gradient : bool    the rows of runs with the walls' water gradient (closed box,
+                                  issue 15) instead of those without (the paper's model)
 
     Returns
     -------
@@ -409,6 +412,7 @@ def soil_from_calibration(
         if math.isclose(r["interparticle_friction"], interparticle_friction)
         and math.isclose(r["polydispersity"], polydispersity)
         and r["wet"] == wet
+        and r["horizontal_gradient"] == ("true" if horizontal_gradient else "false")
         and math.isclose(
             r["wet_frequency"], r["frequency"] if wet_frequency is None else wet_frequency
         )
