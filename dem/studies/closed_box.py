@@ -30,7 +30,7 @@ this report::
 
 (the immersed runs without the gradient are the calibration's ``cal24imm`` runs; the
 no-gradient saturated runs by the same rule start from their dry rows.) Writes
-dem/results/closed_box.csv, docs/dem_fig4_closed_box_{off,on}.png and prints the tables of
+dem/results/closed_box.csv, docs/dem_fig4_closed_box.png (two panels) and prints the tables of
 docs/dem.md.
 """
 
@@ -94,6 +94,10 @@ def fig4() -> None:
     mu = soil_from_calibration(ROOT / "dem" / "calibration_w12.csv").mu
     base = read_results(RES / "phase.csv")
     dry = [r for r in base if r["water"] == "dry"]
+    from matplotlib.figure import Figure
+
+    combined = Figure(figsize=(15, 5.4), layout="constrained")
+    axes = dict(zip(("off", "on"), combined.subplots(1, 2, sharex=True, sharey=True), strict=True))
     panels = {
         "off": [r for r in base if r["water"] == "saturated"]
         + read_results(RES / "phase_immersed.csv")
@@ -111,8 +115,7 @@ def fig4() -> None:
             f"Fig 4, 939 grains (dem/phase.toml), {'with' if tag == 'on' else 'without'} the "
             f"walls' water gradient; μ_eff = {mu:.3f}"
         )
-        fig = plot_phase(rows, lines, mu, title=title)
-        fig.savefig(ROOT / "docs" / f"dem_fig4_closed_box_{tag}.png", dpi=100)
+        plot_phase(rows, lines, mu, title=title, ax=axes[tag])
         print(f"\nFig 4, gradient {tag} (Γ/μ_eff: regime per frequency)")
         freqs = sorted({r["frequency"] for r in rows})
         for w in dict.fromkeys(r["water"] for r in rows):
@@ -123,6 +126,7 @@ def fig4() -> None:
                 )
                 cells = " ".join(f"{r['gamma'] / mu:.2g}:{r['regime']}" for r in sub)
                 print(f"  {w:9s} f={f:<5g} {cells}")
+    combined.savefig(ROOT / "docs" / "dem_fig4_closed_box.png", dpi=90)
 
 
 def main() -> int:

@@ -18,6 +18,7 @@ def plot_phase(
     mu: float,
     *,
     title: str = "",
+    ax: Any = None,
 ) -> Figure:
     """Phase diagram: Γ/μ (x, log) against f (y, log), symbols by regime, theory lines.
 
@@ -26,9 +27,14 @@ def plot_phase(
     rows : sequence of dict   rows of a sweep table
     lines : dict              :func:`seisliq.dem.phase.phase_lines`
     mu : float                effective friction used to normalise Γ
+    ax : matplotlib Axes, optional  draw into it (a panel of a larger figure); its figure is
+                              returned
     """
-    fig = Figure(figsize=(7.5, 5.2), layout="constrained")
-    ax = fig.subplots()
+    if ax is None:
+        fig = Figure(figsize=(7.5, 5.2), layout="constrained")
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
     styles = ["-", "--", ":", "-."]
     for i, (w, ln) in enumerate(lines.items()):
         ls = styles[i % len(styles)]
