@@ -13,6 +13,8 @@ From the dry and saturated onsets of one material (threshold search, :mod:`.thre
   the packing as built to ~0.06 (:func:`seisliq.dem.observables.weight_ratio`); the table gives
   both (``ratio_theory``, ``ratio_scene``). The wet condition can also be ``immersed``
   (water above the grains) with the bed-slip criterion (``"slip"``, the same rule as dry).
+* with ``water.horizontal_gradient`` (the walls push the water: a closed box) the theory's
+  ratio is 1 (Γ_L = μ, as dry): ``ratio_theory`` and ``mu_eff_sat`` use it.
 
 Each onset is measured on several packings (seeds); the uncertainty combines the spread over
 seeds (standard error) and the bracket half-width. The table (``dem/calibration.csv``) has one
@@ -255,7 +257,9 @@ def _calibration_row(
     gs, gs_e = _combine([o.gamma for o in wet], [o.half_width for o in wet])
     wr_m, wr_e = _combine(m["wr"], [0.0] * len(m["wr"]))
     rho_g, rho_w = base.grains.density, base.water.density
-    buoy = (rho_g - rho_w) / rho_g
+    # eq 1a's ratio; with the walls' water gradient (closed box) the wet bed's onset is the
+    # dry one's: Γ_L = μ (docs/dem.md, "Pore water")
+    buoy = 1.0 if base.water.horizontal_gradient else (rho_g - rho_w) / rho_g
     ratio = gs / gd
     all_on = dry + wet
     return {
