@@ -72,7 +72,7 @@ def onsets() -> dict[str, list]:
             sc = base.replace(numerics={"seed": seed})
             runs = RES / f"{stem}_mu0.6_p0.05_seed{seed}.csv"
             o = find_onset(
-                sc, water, 5.0, lo, hi, runs, criterion="slip", rtol=0.2, duration=2.0,
+                sc, water, 5.0, lo, hi, runs, criterion="slip", rtol=0.2, duration=2.0, jobs=2,
                 states_dir=RES / "states",
             )  # fmt: skip
             out[name].append(o)
