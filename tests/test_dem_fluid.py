@@ -413,6 +413,33 @@ def test_onset_limits_of_the_periodic_bed(table):
     assert 1 - factor > 2 * se
 
 
+CLOSED_BOX = ROOT / "dem" / "results" / "closed_box.csv"
+
+
+def test_closed_box_calibration_with_the_walls_gradient():
+    """The calibration scene (1 878 grains, 24 cm walled box, 6 packings; bed-slip rule, 5 Hz)
+    with and without ``water.horizontal_gradient`` (committed by dem/studies/closed_box.py).
+    The gradient acts on immersed area only: the dry onsets are the same, packing by packing.
+    With it the closed box's Γ_L is μ_eff, as dry: wet/dry within 2 s.e. of 1 for the immersed
+    and the saturated bed (measured 0.91 ± 0.05, 1.10 ± 0.13); it raises the wet onsets by an
+    order of magnitude (immersed ×22.4 ± 0.3 against ρ_g/(ρ_g − ρ_w) = 21; saturated, whose
+    top grains stick out, ×14 ± 0.5 against 16 for its buoyant-weight ratio as built)."""
+    if not CLOSED_BOX.exists():
+        pytest.skip(f"{CLOSED_BOX} not committed")
+    with open(CLOSED_BOX, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    by = {}
+    for r in rows:
+        by.setdefault(r["condition"], {})[r["seed"]] = float(r["gamma"])
+    assert by["dry+gradient"] == by["dry"]
+    for wet in ("immersed", "saturated"):
+        ratio, se, n = _paired_ratio(rows, f"{wet}+gradient", "dry+gradient")
+        assert n >= 6
+        assert abs(ratio - 1.0) < 2 * se
+        rise, _, _ = _paired_ratio(rows, f"{wet}+gradient", wet)
+        assert rise > 10
+
+
 # -- the CLI -----------------------------------------------------------------------------------
 PERIODIC = """
 name = "tiny_periodic"

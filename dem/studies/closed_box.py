@@ -108,12 +108,17 @@ def fig4() -> None:
         lines = phase_lines(rows, rho_g=RHO_G, rho_b=1030.0)
         if tag == "on":  # the walls push the water: the closed box's Γ_L = μ
             lines = {
-                w: {**ln, "gamma_l_over_mu": 1.0, "gamma_l_built_over_mu": math.nan}
+                w: {
+                    **ln,
+                    "gamma_l_over_mu": 1.0,
+                    "gamma_l_built_over_mu": math.nan,
+                    "gamma_ge_over_mu": math.nan,
+                }  # eq 2 is the paper's model's
                 for w, ln in lines.items()
             }
         title = (
             f"Fig 4, 939 grains (dem/phase.toml), {'with' if tag == 'on' else 'without'} the "
-            f"walls' water gradient; μ_eff = {mu:.3f}"
+            f"walls' water gradient; μ_eff = {mu:.3f}; small filled: immersed"
         )
         plot_phase(rows, lines, mu, title=title, ax=axes[tag])
         print(f"\nFig 4, gradient {tag} (Γ/μ_eff: regime per frequency)")

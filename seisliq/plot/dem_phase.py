@@ -56,7 +56,7 @@ def plot_phase(
                 [r["gamma"] / mu for r in sub],
                 [r["frequency"] * shift for r in sub],
                 marker=m,
-                s=40,
+                s=18 if w == "immersed" else 40,  # immersed: smaller filled symbols
                 facecolors="none" if w == "dry" else c,
                 edgecolors=c,
                 label=f"{w} {reg}",
@@ -76,8 +76,8 @@ def plot_phase(
     ax.set_ylabel("f [Hz]")
     ax.set_title(
         title
-        or "DEM phase diagram (paper Fig 4): open = dry, filled = wet; conditions "
-        "offset by ×1.12 in f",
+        or "DEM phase diagram (paper Fig 4): open = dry, filled = wet (small: immersed); "
+        "conditions offset by ×1.12 in f",
         fontsize=9,
     )
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
