@@ -552,3 +552,36 @@ def test_sweep_onset_follows_the_closed_form():
     assert rms["closed form"] < rms["dragged"]
     low, high = measured[x < 0.5].mean(), measured[x > 2].mean()
     assert high - low > 0.2  # the water's inertia matters below f_c, not above
+
+
+SWEEP_SETTLED = ROOT / "dem" / "results" / "fluid" / "settled" / "sweep.csv"
+
+
+@pytest.mark.skipif(not SWEEP_SETTLED.exists(), reason="settled/sweep.csv not committed")
+def test_sweep_on_four_settled_packings_follows_the_closed_form():
+    """5 Hz, four packings settled to 5e-8, 7 values of f/f_c each (28 onsets over their own
+    packing's no-drag onset): the rms deviation from ``theory.gamma_l_drag`` (measured 0.096)
+    is below half that from the paper's constant (0.245) and from the dragged limit (0.270);
+    at f/f_c ≤ 0.1 the mean over packings is the dragged limit within 2 s.e., at f/f_c ≥ 3
+    the paper's ratio within 2 s.e."""
+    with open(SWEEP_SETTLED, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r["frequency"]) == 5.0]
+    none = {int(r.get("seed") or 1): float(r["gamma"]) for r in rows if r["condition"] == "none"}
+    pts = [
+        (float(r["f_over_fc"]), float(r["gamma"]) / none[int(r.get("seed") or 1)])
+        for r in rows
+        if r["condition"].startswith("x")
+    ]
+    assert len(none) >= 4
+    assert len(pts) >= 28
+    x, measured = np.array(pts).T
+    closed = theory.gamma_l_drag(1, RHO_G, 0.4, x) / theory.gamma_l(1, RHO_G)
+    dragged = theory.gamma_l_dragged(1, RHO_G, 0.4) / theory.gamma_l(1, RHO_G)
+    rms = np.sqrt(np.mean((measured - closed) ** 2))
+    assert rms < 0.5 * np.sqrt(np.mean((measured - 1.0) ** 2))
+    assert rms < 0.5 * np.sqrt(np.mean((measured - dragged) ** 2))
+    for sel, limit in ((x <= 0.11, dragged), (x >= 2.9, 1.0)):
+        groups = [measured[sel & np.isclose(x, v, rtol=0.1)] for v in np.unique(x[sel].round(1))]
+        for g in groups:
+            se = g.std(ddof=1) / math.sqrt(g.size)
+            assert abs(g.mean() - limit) < 2 * se + 1e-12, (g, limit)
