@@ -568,20 +568,26 @@ def test_sweep_on_four_settled_packings_follows_the_closed_form():
         rows = [r for r in csv.DictReader(fh) if float(r["frequency"]) == 5.0]
     none = {int(r.get("seed") or 1): float(r["gamma"]) for r in rows if r["condition"] == "none"}
     pts = [
-        (float(r["f_over_fc"]), float(r["gamma"]) / none[int(r.get("seed") or 1)])
+        (
+            float(r["f_over_fc"]),
+            float(r["gamma"]) / none[int(r.get("seed") or 1)],
+            float(r["target_f_over_fc"]),
+        )
         for r in rows
         if r["condition"].startswith("x")
     ]
     assert len(none) >= 4
     assert len(pts) >= 28
-    x, measured = np.array(pts).T
+    x, measured, target = np.array(pts).T
     closed = theory.gamma_l_drag(1, RHO_G, 0.4, x) / theory.gamma_l(1, RHO_G)
     dragged = theory.gamma_l_dragged(1, RHO_G, 0.4) / theory.gamma_l(1, RHO_G)
     rms = np.sqrt(np.mean((measured - closed) ** 2))
     assert rms < 0.5 * np.sqrt(np.mean((measured - 1.0) ** 2))
     assert rms < 0.5 * np.sqrt(np.mean((measured - dragged) ** 2))
-    for sel, limit in ((x <= 0.11, dragged), (x >= 2.9, 1.0)):
-        groups = [measured[sel & np.isclose(x, v, rtol=0.1)] for v in np.unique(x[sel].round(1))]
-        for g in groups:
-            se = g.std(ddof=1) / math.sqrt(g.size)
-            assert abs(g.mean() - limit) < 2 * se + 1e-12, (g, limit)
+    for t in np.unique(target):
+        if 0.1 < t < 3:
+            continue  # the crossover: the closed form, tested by the rms above
+        g = measured[target == t]
+        limit = dragged if t <= 0.1 else 1.0
+        assert g.size >= 4
+        assert abs(g.mean() - limit) < 2 * g.std(ddof=1) / math.sqrt(g.size), (t, g)
