@@ -20,6 +20,8 @@ this report::
         --runs dem/results/calgrad_runs.csv $C --sat-bracket 0.1,0.3 --wet saturated
     seisliq dem calibrate dem/saturated.toml -o dem/calibration.csv \
         --runs dem/results/cal24satslip_runs.csv $C --sat-bracket 0.005,0.03 --wet saturated
+    seisliq dem calibrate dem/saturated_settled.toml -o dem/calibration_settled.csv \
+        --runs dem/results/calsettled_runs.csv $C --sat-bracket 0.005,0.03 --wet immersed
     seisliq dem sweep dem/phase_gradient.toml --water saturated,immersed \
         --gamma 0.01,0.03,0.1,0.3,0.6,1.0 --freq 0.5,1.58,5,15.8,50 \
         -o dem/results/phase_gradient.csv --jobs 2 --states dem/results/states
@@ -55,6 +57,10 @@ CONDITIONS = {
     "dry+gradient": ("saturated_gradient.toml", "calgrad_runs", "dry", (0.1, 0.3)),
     "saturated+gradient": ("saturated_gradient.toml", "calgrad_runs", "saturated", (0.1, 0.3)),
     "immersed+gradient": ("saturated_gradient.toml", "calgrad_runs", "immersed", (0.1, 0.3)),
+    # the same packings' seeds settled to 5e-8 (dem/saturated_settled.toml): is the walled
+    # immersed ratio's shortfall the immersed beds' loose settling?
+    "dry settled": ("saturated_settled.toml", "calsettled_runs", "dry", (0.1, 0.3)),
+    "immersed settled": ("saturated_settled.toml", "calsettled_runs", "immersed", (0.005, 0.03)),
 }
 
 
@@ -157,8 +163,9 @@ def main() -> int:
         "immersed+gradient / immersed": ("immersed+gradient", "immersed", 1 / buoy),
         "saturated+gradient / saturated": ("saturated+gradient", "saturated", 1 / buoy),
         "dry+gradient / dry": ("dry+gradient", "dry", 1.0),
+        "immersed settled / dry settled": ("immersed settled", "dry settled", buoy),
     }
-    print("\n| ratio (paired by packing) | packings | measured mean ± s.e. | closed box theory |")
+    print("\n| ratio (paired by packing) | packings | measured mean ± s.e. | theory |")
     print("|---|---|---|---|")
     for label, (a, b, th) in ratios.items():
         r = [x.gamma / y.gamma for x, y in zip(on[a], on[b], strict=True)]
