@@ -438,6 +438,11 @@ def test_closed_box_calibration_with_the_walls_gradient():
         assert abs(ratio - 1.0) < 2 * se
         rise, _, _ = _paired_ratio(rows, f"{wet}+gradient", wet)
         assert rise > 10
+    # without the gradient, on the seeds re-settled to 5e-8: the paper's ratio within 2 s.e.
+    # (0.0427 ± 0.0037 against 0.0476; 0.0407 ± 0.0022 with the default settling)
+    ratio, se, n = _paired_ratio(rows, "immersed settled", "dry settled")
+    assert n >= 6
+    assert abs(ratio - theory.gamma_l(1, RHO_G)) < 2 * se
 
 
 # -- the CLI -----------------------------------------------------------------------------------
