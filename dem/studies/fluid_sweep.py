@@ -123,18 +123,29 @@ def write(row: dict) -> None:
             w.writerow(r)
 
 
+def _seeds(text: str) -> list[int]:
+    """``--seeds``: a comma-separated list of packing seeds (integers >= 0)."""
+    try:
+        seeds = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"want integers >= 0 like 1,2,3, got {text!r}") from None
+    if any(v < 0 for v in seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
+    return seeds
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--frequencies", default=",".join(f"{f:g}" for f in FREQUENCIES))
     ap.add_argument("--conditions", default="dry,none," + ",".join(f"{x:g}" for x in RATIOS))
     ap.add_argument("--settled", action="store_true", help="packing settled to 5e-8")
-    ap.add_argument("--seeds", default="1", help="packings, e.g. 1,2,3,4")
+    ap.add_argument("--seeds", type=_seeds, default=[1], help="packings, e.g. 1,2,3,4")
     a = ap.parse_args(argv)
     if a.settled:
         DEST["out"] = OUT / "settled"
     DEST["out"].mkdir(parents=True, exist_ok=True)
     for f in (float(v) for v in a.frequencies.split(",")):
-        for seed in (int(v) for v in a.seeds.split(",")):
+        for seed in a.seeds:
             for c in a.conditions.split(","):
                 row = onset(f, c, seed, log=lambda m: print(m, file=sys.stderr))
                 print(row, flush=True)
