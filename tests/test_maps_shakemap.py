@@ -40,9 +40,13 @@ TINY = """<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def _tiny(tmp_path, pga="%g", pgv="cm/s", a="10.0", v="40.0"):
+def _tiny(tmp_path, pga="%g", pgv="cm/s", a="10.0", v="40.0", scale=1.0):
     path = tmp_path / "grid.xml"
-    path.write_text(TINY.format(pga=pga, pgv=pgv, a=a, v=v))
+    text = TINY.format(pga=pga, pgv=pgv, a=a, v=v)
+    if scale != 1.0:  # the other nodes' PGA and PGV scaled (e.g. to g and m/s)
+        for x in ("10.0", "20.0", "30.0", "40.0"):
+            text = text.replace(f" {x}", f" {float(x) * scale:g}")
+    path.write_text(text)
     return path
 
 
@@ -52,7 +56,7 @@ def test_tiny_grid_orientation_and_units(tmp_path):
     assert_array_equal(sm.lat, [0.0, 1.0])
     assert_allclose(sm.fields["PGA"], [[0.30, 0.40], [0.10, 0.20]], rtol=1e-15)  # %g -> g
     assert_allclose(sm.fields["PGV"], [[0.30, 0.40], [0.10, 0.20]], rtol=1e-15)  # cm/s -> m/s
-    g_units = read_shakemap(_tiny(tmp_path, pga="g", pgv="m/s", a="0.1", v="0.4"))
+    g_units = read_shakemap(_tiny(tmp_path, pga="g", pgv="m/s", a="0.1", v="0.4", scale=0.01))
     assert_allclose(g_units.fields["PGA"][1, 0], 0.1)
     assert_allclose(g_units.fields["PGV"][0, 1], 0.4)
 

@@ -26,9 +26,10 @@ from numpy.typing import NDArray
 
 from ..._xml import check_xml
 from ...events import Event
+from ..budget import BASE_BYTES, default_budget, format_bytes
 from ..geo import Grid
 
-__all__ = ["ShakeMapGrid", "read_shakemap"]
+__all__ = ["MAX_PGA_G", "MAX_PGV", "ShakeMapGrid", "read_bytes_estimate", "read_shakemap"]
 
 #: Unit spellings of ShakeMap fields -> factor to SI (Γ for accelerations, m s-1 for PGV).
 _ACCEL_UNITS = {"": 0.01, "%g": 0.01, "pctg": 0.01, "pct g": 0.01, "g": 1.0}
@@ -36,6 +37,23 @@ _VEL_UNITS = {"": 0.01, "cm/s": 0.01, "cms": 0.01, "cm s-1": 0.01, "m/s": 1.0}
 _ACCEL_FIELDS = ("PGA", "PSA03", "PSA10", "PSA30")
 #: Tolerance [degrees] between the LON/LAT columns and the grid specification (4 decimals).
 _COORD_ATOL = 1e-3
+#: Largest plausible PGA [g]: the largest recorded is about 4.4 g (IWTH25, 2008 Iwate-Miyagi
+#: Mw 6.9, three-component vector sum 4.36 g; Aoi, Kunugi & Fujiwara 2008, Science 322,
+#: 727-730, doi:10.1126/science.1163113); 10 g leaves room for a larger event, not for a
+#: corrupt file or a unit error (a value in cm/s2 read as %g is ~10x too large).
+MAX_PGA_G = 10.0
+#: Largest plausible PGV [m s-1]: the largest recorded are about 3 m s-1 (TCU068, 1999
+#: Chi-Chi Mw 7.6, ~3 m s-1; Kaikoura 2016 ~3 m s-1); 10 m s-1 leaves the same room.
+MAX_PGV = 10.0
+#: Fewest bytes one node of ``k`` fields takes in grid_data: a one-digit number and one
+#: separator (blank or newline) per field.
+_MIN_BYTES_PER_FIELD = 2
+#: Peak bytes per node and field of a grid_data parse: the parsed table of every field
+#: (pandas' C tokenizer, twice: its frame and the selected copy) [bytes].
+_PARSE_BYTES_PER_FIELD = 16
+#: Peak bytes per node and kept field: the column, its SI copy and its flipped copy, and the
+#: coordinate checks' temporaries [bytes].
+_KEEP_BYTES_PER_FIELD = 32
 
 
 @dataclass(frozen=True)
@@ -50,6 +68,7 @@ class ShakeMapGrid:
     units : dict           name -> units string as written in the file
     event : dict           the ``<event>`` attributes (magnitude, depth [km], lat, lon, ...)
     attrs : dict           the ``<shakemap_grid>`` attributes (versions, timestamps)
+    path : str             the file it was read from ("" when built in memory): errors name it
     """
 
     lon: NDArray[np.float64]
@@ -58,26 +77,43 @@ class ShakeMapGrid:
     units: dict[str, str]
     event: dict[str, str]
     attrs: dict[str, str] = field(default_factory=dict)
+    path: str = ""
+
+    @property
+    def name(self) -> str:
+        """What error messages call this grid: its file, or "the ShakeMap"."""
+        return self.path or "the ShakeMap"
 
     @property
     def grid(self) -> Grid:
         return Grid(self.lon, self.lat)
 
     def to_event(self) -> Event:
+        """The ``<event>`` element as an :class:`Event`; ValueError naming the file when an
+        attribute is missing, not a number, or out of its domain."""
         ev = self.event
-        return Event(
-            magnitude=float(ev["magnitude"]),
-            magnitude_type="Mw",
-            longitude=float(ev["lon"]),
-            latitude=float(ev["lat"]),
-            depth_km=float(ev["depth"]),
-            id=ev.get("event_id", ""),
-            name=ev.get("event_description", ev.get("event_id", "")),
-            time=ev.get("event_timestamp") or None,
-            source=f"ShakeMap {self.attrs.get('event_id', '')} "
-            f"v{self.attrs.get('shakemap_version', '?')} "
-            f"(code {self.attrs.get('code_version', '?')})",
-        )
+        try:
+            numbers = {k: float(ev[k]) for k in ("magnitude", "lon", "lat", "depth")}
+        except KeyError as exc:
+            raise ValueError(f"{self.name}: <event> has no {exc.args[0]} attribute") from None
+        except ValueError as exc:
+            raise ValueError(f"{self.name}: <event> attribute is not a number ({exc})") from None
+        try:
+            return Event(
+                magnitude=numbers["magnitude"],
+                magnitude_type="Mw",
+                longitude=numbers["lon"],
+                latitude=numbers["lat"],
+                depth_km=numbers["depth"],
+                id=ev.get("event_id", ""),
+                name=ev.get("event_description", ev.get("event_id", "")),
+                time=ev.get("event_timestamp") or None,
+                source=f"ShakeMap {self.attrs.get('event_id', '')} "
+                f"v{self.attrs.get('shakemap_version', '?')} "
+                f"(code {self.attrs.get('code_version', '?')})",
+            )
+        except ValueError as exc:
+            raise ValueError(f"{self.name}: <event>: {exc}") from None
 
 
 def _local(tag: str) -> str:
@@ -245,7 +281,94 @@ def _check_coordinates(path, lon, lat, rows) -> None:
             raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
 
 
-def read_shakemap(path: str | os.PathLike, fields: tuple[str, ...] | None = None) -> ShakeMapGrid:
+def _spec_numbers(path, spec: dict[str, str]):
+    """nlon, nlat and the lon/lat extremes of a grid_specification, checked: whole counts
+    >= 1, finite coordinates, latitudes in [-90, 90], longitudes in [-180, 360] spanning at
+    most 360 degrees, increasing where a count exceeds 1."""
+    try:
+        nlon, nlat = int(spec["nlon"]), int(spec["nlat"])
+        bounds = [float(spec[k]) for k in ("lon_min", "lon_max", "lat_min", "lat_max")]
+    except KeyError as exc:
+        raise ValueError(f"{path}: grid_specification has no {exc.args[0]} attribute") from None
+    except ValueError as exc:
+        raise ValueError(f"{path}: grid_specification: not a number ({exc})") from None
+    lon_min, lon_max, lat_min, lat_max = bounds
+    if nlon < 1 or nlat < 1:
+        raise ValueError(f"{path}: grid_specification nlon, nlat must be >= 1, got {nlon}, {nlat}")
+    if not all(np.isfinite(bounds)):
+        raise ValueError(f"{path}: grid_specification coordinates must be finite, got {bounds}")
+    if not (-90 <= lat_min <= lat_max <= 90):
+        raise ValueError(
+            f"{path}: grid_specification latitudes out of domain: allowed -90 <= lat_min <= "
+            f"lat_max <= 90 degrees, got {lat_min}, {lat_max}"
+        )
+    if not (-180 <= lon_min <= lon_max <= 360 and lon_max - lon_min <= 360):
+        raise ValueError(
+            f"{path}: grid_specification longitudes out of domain: allowed -180 <= lon_min <= "
+            f"lon_max <= 360 degrees spanning <= 360, got {lon_min}, {lon_max}"
+        )
+    if (nlon > 1 and lon_max == lon_min) or (nlat > 1 and lat_max == lat_min):
+        raise ValueError(f"{path}: grid_specification has {nlon}x{nlat} nodes on a zero extent")
+    return nlon, nlat, lon_min, lon_max, lat_min, lat_max
+
+
+def read_bytes_estimate(nodes: int, fields: int, kept: int) -> int:
+    """Peak memory [bytes] of reading a grid of ``nodes`` nodes of ``fields`` fields, keeping
+    ``kept`` of them (the parse of every field, then the kept columns and their copies)."""
+    return int(
+        BASE_BYTES + nodes * (_PARSE_BYTES_PER_FIELD * fields + _KEEP_BYTES_PER_FIELD * (kept + 2))
+    )
+
+
+def _check_size(path, nlon: int, nlat: int, ncols: int, kept: int, data_bytes: int, budget: int):
+    """Refuse a header whose node count the grid_data block cannot hold, or whose parse would
+    pass the memory budget -- before anything of that size is allocated."""
+    nodes = nlon * nlat
+    least = nodes * ncols * _MIN_BYTES_PER_FIELD - 1
+    if least > data_bytes:
+        raise ValueError(
+            f"{path}: the header's {nlon} x {nlat} nodes of {ncols} fields need at least "
+            f"{format_bytes(least)} of grid_data, the file holds {format_bytes(data_bytes)}: "
+            "a corrupt or truncated grid"
+        )
+    need = read_bytes_estimate(nodes, ncols, kept)
+    if need > budget:
+        raise ValueError(
+            f"{path}: the header's {nlon} x {nlat} nodes of {ncols} fields need about "
+            f"{format_bytes(need)} to read, more than the memory budget of "
+            f"{format_bytes(budget)} (--memory)"
+        )
+
+
+def _check_values(path, name: str, values: NDArray[np.float64], lon, lat) -> None:
+    """Refuse values no shaking can have: PGA above :data:`MAX_PGA_G`, PGV above
+    :data:`MAX_PGV`, a negative standard deviation (STD*). NaN, inf and negative shaking are
+    left to the map, which flags those cells."""
+    if name == "PGA":
+        bad, bound = np.isfinite(values) & (values > MAX_PGA_G), f"> {MAX_PGA_G:g} g"
+        why = "more than any recorded (~4.4 g): a corrupt file or a unit error"
+    elif name == "PGV":
+        bad, bound = np.isfinite(values) & (values > MAX_PGV), f"> {MAX_PGV:g} m/s"
+        why = "more than any recorded (~3 m/s): a corrupt file or a unit error"
+    elif name.startswith("STD"):
+        bad, bound = values < 0, "< 0"
+        why = "a standard deviation is >= 0"
+    else:
+        return
+    if bad.any():
+        i, j = np.unravel_index(np.argmax(np.where(bad, np.abs(values), -np.inf)), values.shape)
+        raise ValueError(
+            f"{path}: {name} {bound} at {int(bad.sum())} node(s) (e.g. {values[i, j]:.6g} at "
+            f"lon {lon[j]:.6g}, lat {lat[i]:.6g}): {why}"
+        )
+
+
+def read_shakemap(
+    path: str | os.PathLike,
+    fields: tuple[str, ...] | None = None,
+    *,
+    memory: int | None = None,
+) -> ShakeMapGrid:
     """Read a USGS ShakeMap ``grid.xml`` (v3.5 or v4) into SI.
 
     Parameters
@@ -255,11 +378,17 @@ def read_shakemap(path: str | os.PathLike, fields: tuple[str, ...] | None = None
                             fields parse faster. LON/LAT come from the grid specification and
                             are checked against the file (every node without pyarrow; the
                             corner nodes and the first two nodes of two rows with it).
+    memory : int, optional  memory budget [bytes] (default
+                            :func:`seisliq.maps.budget.default_budget`): a header whose parse
+                            would need more (:func:`read_bytes_estimate`) is refused before
+                            anything of its size is allocated
 
     Any ShakeMap grid reads (shaking, uncertainty); a grid that crosses the antimeridian keeps
-    the continuous longitudes of its specification. Raises ValueError when the file is not a
-    ShakeMap grid, when the data do not fill the grid specification, or when an
-    acceleration/velocity unit is unknown.
+    the continuous longitudes of its specification. Raises ValueError naming the file when it
+    is not a ShakeMap grid, when its header is out of domain (counts, coordinates) or claims
+    more nodes than the file holds or the budget allows, when the data do not fill the grid
+    specification, when an acceleration/velocity unit is unknown, or when a value is not
+    physical (PGA > :data:`MAX_PGA_G` g, PGV > :data:`MAX_PGV` m/s, a negative STD*).
     """
     path = Path(path)
     if not path.is_file():
@@ -285,14 +414,28 @@ def read_shakemap(path: str | os.PathLike, fields: tuple[str, ...] | None = None
         elif name == "grid_specification":
             spec = dict(child.attrib)
         elif name == "grid_field":
-            columns[int(child.attrib["index"])] = (
-                child.attrib["name"].upper(),
-                child.attrib.get("units", "").strip(),
-            )
+            try:
+                index = int(child.attrib["index"])
+                if index in columns:
+                    raise ValueError(f"{path}: grid_field index {index} given more than once")
+                columns[index] = (
+                    child.attrib["name"].upper(),
+                    child.attrib.get("units", "").strip(),
+                )
+            except (KeyError, ValueError) as exc:
+                if str(exc).startswith(str(path)):
+                    raise
+                raise ValueError(
+                    f"{path}: a grid_field without a whole-number index and a name: "
+                    f"{dict(child.attrib)}"
+                ) from None
     if not spec or not columns:
         raise ValueError(f"{path}: missing grid_specification or grid_field elements")
     all_names = [columns[k][0] for k in sorted(columns)]
     units = {columns[k][0]: columns[k][1] for k in sorted(columns)}
+    duplicated = sorted({n for n in all_names if all_names.count(n) > 1})
+    if duplicated:
+        raise ValueError(f"{path}: grid_field name(s) {duplicated} given more than once")
     for needed in ("LON", "LAT"):
         if needed not in all_names:
             raise ValueError(f"{path}: no {needed} field")
@@ -300,39 +443,47 @@ def read_shakemap(path: str | os.PathLike, fields: tuple[str, ...] | None = None
     unknown = wanted - set(all_names)
     if unknown:
         raise ValueError(f"{path}: no field(s) {sorted(unknown)}; the file has {all_names}")
-    nlon, nlat = int(spec["nlon"]), int(spec["nlat"])
+    nlon, nlat, lon_min, lon_max, lat_min, lat_max = _spec_numbers(path, spec)
     nodes = nlon * nlat
-    lon = np.linspace(float(spec["lon_min"]), float(spec["lon_max"]), nlon)
-    lat = np.linspace(float(spec["lat_min"]), float(spec["lat_max"]), nlat)
     ilon, ilat = all_names.index("LON"), all_names.index("LAT")
     # the grid is regular: LON/LAT come from the specification, checked against the file
     usecols = [i for i, n in enumerate(all_names) if n in wanted and n not in ("LON", "LAT")]
     names = [all_names[i] for i in usecols]
     body = start + len(b"<grid_data>")
-    table = _parse_arrow(raw, body, end, len(all_names), usecols) if usecols else None
-    if table is not None and table.shape[1] == nodes:
-        # fast path: the coordinates of the corner nodes and of the first two nodes of the
-        # first two rows (which tell row order from column order), not every node
-        picks = sorted({0, min(1, nodes - 1), max(nlon - 1, 0), min(nlon, nodes - 1), nodes - 1})
-        sampled = _sample_rows(raw, body, end, picks, nodes)
-        if any(r is None or len(r) != len(all_names) for r in sampled):
-            raise ValueError(f"{path}: grid_data rows do not hold {len(all_names)} fields")
-        coords = [(k, (r[ilon], r[ilat])) for k, r in zip(picks, sampled, strict=True)]
-        _check_coordinates(path, lon, lat, coords)
-    else:
-        full = _parse_numbers(raw, body, end, len(all_names), [ilon, ilat, *usecols])
-        if full.shape[0] != nodes:
-            raise ValueError(
-                f"{path}: grid_data has {full.shape[0]} rows, the specification {nlat}x{nlon}"
+    budget = default_budget() if memory is None else memory
+    _check_size(path, nlon, nlat, len(all_names), len(usecols), end - body, budget)
+    lon = np.linspace(lon_min, lon_max, nlon)
+    lat = np.linspace(lat_min, lat_max, nlat)
+    try:
+        table = _parse_arrow(raw, body, end, len(all_names), usecols) if usecols else None
+        if table is not None and table.shape[1] == nodes:
+            # fast path: the coordinates of the corner nodes and of the first two nodes of the
+            # first two rows (which tell row order from column order), not every node
+            picks = sorted(
+                {0, min(1, nodes - 1), max(nlon - 1, 0), min(nlon, nodes - 1), nodes - 1}
             )
-        cube_xy = full[:, :2].reshape(nlat, nlon, 2)[::-1]
-        dlon = (cube_xy[:, :, 0] - lon[None, :] + 180.0) % 360.0 - 180.0
-        if not (
-            np.all(np.abs(dlon) <= _COORD_ATOL)
-            and np.allclose(cube_xy[:, :, 1], lat[:, None], atol=_COORD_ATOL, rtol=0)
-        ):
-            raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
-        table = full[:, 2:].T
+            sampled = _sample_rows(raw, body, end, picks, nodes)
+            if any(r is None or len(r) != len(all_names) for r in sampled):
+                raise ValueError(f"{path}: grid_data rows do not hold {len(all_names)} fields")
+            coords = [(k, (r[ilon], r[ilat])) for k, r in zip(picks, sampled, strict=True)]
+            _check_coordinates(path, lon, lat, coords)
+        else:
+            full = _parse_numbers(raw, body, end, len(all_names), [ilon, ilat, *usecols])
+            if full.shape[0] != nodes:
+                raise ValueError(
+                    f"{path}: grid_data has {full.shape[0]} rows, the specification {nlat}x{nlon}"
+                )
+            cube_xy = full[:, :2].reshape(nlat, nlon, 2)[::-1]
+            dlon = (cube_xy[:, :, 0] - lon[None, :] + 180.0) % 360.0 - 180.0
+            if not (
+                np.all(np.abs(dlon) <= _COORD_ATOL)
+                and np.allclose(cube_xy[:, :, 1], lat[:, None], atol=_COORD_ATOL, rtol=0)
+            ):
+                raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
+            table = full[:, 2:].T
+    except (ValueError, UnicodeDecodeError) as exc:
+        text = str(exc)
+        raise ValueError(text if text.startswith(str(path)) else f"{path}: {text}") from None
     out: dict[str, NDArray[np.float64]] = {}
     for name, column in zip(names, table, strict=True):
         values = column.reshape(nlat, nlon)[::-1]  # ShakeMap rows run north to south
@@ -346,4 +497,5 @@ def read_shakemap(path: str | os.PathLike, fields: tuple[str, ...] | None = None
                 raise ValueError(f"{path}: unknown unit {units[name]!r} of PGV")
             values = values * _VEL_UNITS[unit]
         out[name] = np.ascontiguousarray(values)
-    return ShakeMapGrid(lon, lat, out, units, event, dict(root.attrib))
+        _check_values(path, name, out[name], lon, lat)
+    return ShakeMapGrid(lon, lat, out, units, event, dict(root.attrib), str(path))
