@@ -34,6 +34,8 @@ def shakemap_shaking(
     uncertainty_xml: str | os.PathLike | None = None,
     lon: ArrayLike | None = None,
     lat: ArrayLike | None = None,
+    *,
+    memory: int | None = None,
 ) -> Shaking:
     """Median PGA and PGV and their ln standard deviations from a ShakeMap.
 
@@ -46,6 +48,8 @@ def shakemap_shaking(
         is used, and a grid with neither is refused
     lon, lat : array_like, optional     1-D cell centres of a target grid [degrees]; default the
                                         ShakeMap's nodes
+    memory : int, optional              memory budget [bytes] of reading the files (default
+                                        :func:`seisliq.maps.budget.default_budget`)
 
     Returns
     -------
@@ -54,26 +58,27 @@ def shakemap_shaking(
     from ..maps.geo import bilinear
     from ..maps.readers.shakemap_grid import ShakeMapGrid, read_shakemap
 
-    sm = grid_xml if isinstance(grid_xml, ShakeMapGrid) else read_shakemap(grid_xml)
+    sm = grid_xml if isinstance(grid_xml, ShakeMapGrid) else read_shakemap(grid_xml, memory=memory)
     unc = None
     if uncertainty_xml is not None:
         unc = (
             uncertainty_xml
             if isinstance(uncertainty_xml, ShakeMapGrid)
-            else read_shakemap(uncertainty_xml)
+            else read_shakemap(uncertainty_xml, memory=memory)
         )
         if unc.event.get("event_id") != sm.event.get("event_id"):
             raise ValueError(
-                f"uncertainty_xml is of event {unc.event.get('event_id')!r}, the grid of "
-                f"{sm.event.get('event_id')!r}"
+                f"{unc.name}: uncertainty_xml is of event {unc.event.get('event_id')!r}, the "
+                f"grid {sm.name} of {sm.event.get('event_id')!r}"
             )
     if "PGA" not in sm.fields:
-        raise ValueError("grid_xml: the ShakeMap has no PGA field")
+        raise ValueError(f"{sm.name}: the ShakeMap has no PGA field")
     source_sigma = unc if unc is not None and "STDPGA" in unc.fields else sm
     if "STDPGA" not in source_sigma.fields:
+        where = f"{unc.name} nor {sm.name} has" if unc is not None else f"{sm.name} has"
         raise ValueError(
             "the shakemap route needs the uncertainty of ln PGA: give the event's "
-            "uncertainty.xml (this grid.xml has no STDPGA field)"
+            f"uncertainty.xml ({where} no STDPGA field)"
         )
     tx = sm.lon if lon is None else np.asarray(lon, dtype=float)
     ty = sm.lat if lat is None else np.asarray(lat, dtype=float)

@@ -49,8 +49,29 @@ DOMAIN_FLAGS: dict[int, str] = {
     6: "at_sea",  # the cell centre is at sea (land mask): not mapped
     7: "beyond_gmm_distance",  # farther from the rupture than the ground-motion model's reach
     8: "outside_shakemap",  # not covered by the ShakeMap grid
+    9: "shaking_unusable",  # the ShakeMap's PGA or PGV at the cell is NaN, infinite or < 0
+    10: "sigma_unusable",  # the σ of ln PGA at the cell is NaN or infinite: no probability
+    11: "outside_raster",  # a soil raster (water table, soil file, Vs30) has no value there
 }
 FLAG = {v: k for k, v in DOMAIN_FLAGS.items()}
+#: Flags of cells whose inputs have no usable value (the map says which input, per cell).
+UNUSABLE_INPUT_FLAGS = (
+    FLAG["soil_out_of_domain"],
+    FLAG["shaking_unusable"],
+    FLAG["sigma_unusable"],
+    FLAG["outside_raster"],
+)
+
+
+def reflag_uncovered(flag, missing, *, among: tuple[int, ...] = (3,)):
+    """``flag`` with ``outside_raster`` where a raster has no value (``missing``, True there)
+    and the cell is flagged as one of ``among`` (default ``soil_out_of_domain``: the NaN the
+    raster left). Works on NumPy and dask arrays alike (elementwise)."""
+    flagged = flag == among[0]
+    for value in among[1:]:
+        flagged = flagged | (flag == value)
+    return np.where(flagged & missing, np.int8(FLAG["outside_raster"]), flag).astype(np.int8)
+
 
 #: Value of ``liquefiable`` where it is unknown (the cell's inputs are out of domain).
 LIQUEFIABLE_FILL = -1

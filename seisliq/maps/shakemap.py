@@ -25,10 +25,10 @@ from .._checks import renamed_keywords
 from ..constants import G
 from ..geo import epicentral_km
 from .building import REFERENCE_BUILDING, Building
-from .cf import FLAG, LIQUEFIABLE_FILL, add_variable, base_dataset
+from .cf import FLAG, LIQUEFIABLE_FILL, add_variable, base_dataset, reflag_uncovered
 from .geo import Grid, bilinear
 from .rasters import field_on_grid
-from .readers.shakemap_grid import ShakeMapGrid, read_shakemap
+from .readers.shakemap_grid import ShakeMapGrid, _check_values, read_shakemap
 from .soil import SoilFields, field_attrs
 
 if TYPE_CHECKING:
@@ -55,7 +55,17 @@ SHAKEMAP_VARIABLES = (
 )
 
 
-def _chain(gamma, pgv, lat, lon, soil, event, building, immersed_fraction, g):
+def _shaking_flag(gamma, pgv, inside):
+    """Per cell: 0 where the shaking is usable (finite, PGA >= 0, PGV > 0), else
+    ``outside_shakemap`` (not covered) or ``shaking_unusable`` (NaN, infinite or negative)."""
+    with np.errstate(invalid="ignore"):
+        usable = np.isfinite(gamma) & np.isfinite(pgv) & (gamma >= 0) & (pgv > 0)
+    return np.where(
+        ~inside, FLAG["outside_shakemap"], np.where(usable, 0, FLAG["shaking_unusable"])
+    ).astype(np.int8)
+
+
+def _chain(gamma, pgv, lat, lon, soil, event, building, immersed_fraction, g, shake_flag=None):
     epi = epicentral_km(event.latitude, event.longitude, lat, lon)
     hyp = np.asarray(seismic.hypocentral_distance(epi, event.depth_km, errors="nan"))
     mu, rho_g, rho_w = soil["mu"], soil["rho_g"], soil["rho_w"]
@@ -67,7 +77,9 @@ def _chain(gamma, pgv, lat, lon, soil, event, building, immersed_fraction, g):
         )
     )  # fmt: skip
     ge = np.asarray(theory.gamma_ge(mu, immersed_fraction, building.rho_b, rho_w, errors="nan"))
-    bad_shake = ~(np.isfinite(gamma) & np.isfinite(pgv) & (gamma >= 0) & (pgv > 0))
+    if shake_flag is None:
+        shake_flag = _shaking_flag(gamma, pgv, True)
+    bad_shake = shake_flag != 0
     gamma = np.where(bad_shake, np.nan, gamma)
     pgv = np.where(bad_shake, np.nan, pgv)
     e = np.asarray(seismic.energy_density(pgv, rho_g, errors="nan"))
@@ -80,8 +92,8 @@ def _chain(gamma, pgv, lat, lon, soil, event, building, immersed_fraction, g):
     saturated = (np.asarray(dry) == 0) | (np.asarray(depth) > np.asarray(dry))
     shape = np.broadcast_shapes(np.shape(gamma), np.shape(gl), np.shape(rho_eff))
     flag = np.select(
-        [bad_shake | np.isnan(gl) | np.isnan(rho_eff), ~saturated],
-        [FLAG["soil_out_of_domain"], FLAG["dry_column"]],
+        [bad_shake, np.isnan(gl) | np.isnan(rho_eff), ~saturated],
+        [shake_flag, FLAG["soil_out_of_domain"], FLAG["dry_column"]],
         FLAG["computed"],
     ).astype(np.int8)
     flag = np.broadcast_to(flag, shape)
@@ -129,6 +141,7 @@ def shakemap_map(
     soil_uncertainty=None,
     land_mask: bool = False,
     p_cut: float = 0.5,
+    memory: int | None = None,
 ) -> xr.Dataset:
     """Hazard map from a ShakeMap: Γ, e, regime and Γ/Γ_L per cell (eqs 1–3a, 5), and the
     probability of liquefaction where the ShakeMap's uncertainty is known.
@@ -153,25 +166,39 @@ def shakemap_map(
     soil_uncertainty : SoilUncertainty, optional   μ, L and H uncertainty of p
     land_mask : bool                  cells at sea are not mapped (flag ``at_sea``)
     p_cut : float                     the probability above which a cell is ``liquefiable``
+    memory : int, optional            memory budget [bytes] of reading the grids (default
+                                      :func:`seisliq.maps.budget.default_budget`)
+
+    Inputs with no usable value are refused (ValueError naming the file): shaking NaN,
+    infinite or negative at every cell, σ of ln PGA NaN at every cell with usable shaking, a
+    water-table raster that covers no cell. Where they are partly usable, the cells without a
+    usable value are NaN and ``domain_flag`` says why (``outside_shakemap``,
+    ``shaking_unusable``, ``sigma_unusable``, ``outside_raster``).
     """
     if isinstance(shakemap, ShakeMapGrid):
         sm = shakemap
     else:
-        sm = read_shakemap(shakemap, fields=("PGA", "PGV", "STDPGA"))  # what the map needs
+        sm = read_shakemap(shakemap, fields=("PGA", "PGV", "STDPGA"), memory=memory)
     missing = [f for f in ("PGA", "PGV") if f not in sm.fields]
     if missing:
-        raise ValueError(f"the ShakeMap has no {' and '.join(missing)}: not a shaking grid")
+        raise ValueError(f"{sm.name}: no {' and '.join(missing)} field: not a shaking grid")
+    for name in ("PGA", "PGV"):  # a grid built in memory has not been through the reader
+        _check_values(sm.name, name, sm.fields[name], sm.lon, sm.lat)
     target = grid or sm.grid
     if isinstance(soil, str):
         soil = SoilFields.from_soil(soil)
     extra: dict = {}
+    water_missing = None
     if water_table_depth is not None:
-        extra["water_table_depth"] = (
-            float(water_table_depth)
-            if np.ndim(water_table_depth) == 0
-            and not isinstance(water_table_depth, (str, os.PathLike))
-            else field_on_grid(water_table_depth, target, argument="water_table_depth")
-        )
+        if np.ndim(water_table_depth) == 0 and not isinstance(
+            water_table_depth, (str, os.PathLike)
+        ):
+            extra["water_table_depth"] = float(water_table_depth)
+        else:
+            extra["water_table_depth"] = field_on_grid(
+                water_table_depth, target, argument="water_table_depth"
+            )
+            water_missing = np.isnan(extra["water_table_depth"])
     if layer_depth is not None:
         extra["layer_depth"] = layer_depth
     if extra:
@@ -179,9 +206,14 @@ def shakemap_map(
     soil.check_shape(target.shape)
     event = sm.to_event()
     gamma, pgv = sm.fields["PGA"], sm.fields["PGV"]
+    inside = np.ones(target.shape, dtype=bool)
     if grid is not None:
         gamma = bilinear(sm.lon, sm.lat, gamma, target.lon, target.lat)
         pgv = bilinear(sm.lon, sm.lat, pgv, target.lon, target.lat)
+        inside = np.isfinite(bilinear(sm.lon, sm.lat, np.zeros(sm.fields["PGA"].shape),
+                                      target.lon, target.lat))  # fmt: skip
+    shake_flag = _shaking_flag(gamma, pgv, inside)
+    _refuse_unusable(sm, shake_flag, inside, target)
     values = soil.values()
     out = _chain(
         gamma,
@@ -193,7 +225,10 @@ def shakemap_map(
         building,
         immersed_fraction,
         g,
+        shake_flag,
     )
+    if water_missing is not None:
+        out["domain_flag"] = reflag_uncovered(out["domain_flag"], water_missing)
     attrs = {
         **event.attrs(),
         **soil.attrs(),
@@ -221,7 +256,7 @@ def shakemap_map(
                 values,
                 soil_uncertainty,
                 p_cut,
-                g,
+                memory,
             )
         )
         names[names.index("liquefiable") : names.index("liquefiable")] = [
@@ -262,16 +297,49 @@ def shakemap_map(
     return ds
 
 
-def _probability(shakemap, uncertainty, target, out, soil_values, soil_uncertainty, p_cut, g):
-    """pga_median, pga_sigma_ln, p_liquefaction and the p-based liquefiable of a ShakeMap map."""
+def _refuse_unusable(sm: ShakeMapGrid, shake_flag, inside, target: Grid) -> None:
+    """No map from nothing: ValueError naming the ShakeMap when no cell of the map has usable
+    shaking (the grid lies outside it, or its PGA/PGV are NaN, infinite or negative there)."""
+    if (shake_flag == 0).any():
+        return
+    if not inside.any():
+        raise ValueError(
+            f"{sm.name}: the map's grid (lon {target.lon[0]:g}..{target.lon[-1]:g}, lat "
+            f"{target.lat[0]:g}..{target.lat[-1]:g}) lies outside the ShakeMap (lon "
+            f"{sm.lon[0]:g}..{sm.lon[-1]:g}, lat {sm.lat[0]:g}..{sm.lat[-1]:g})"
+        )
+    raise ValueError(
+        f"{sm.name}: PGA/PGV have no usable value (finite, PGA >= 0, PGV > 0) at any of the "
+        f"{int(inside.sum())} cells of the map it covers: no map from nothing"
+    )
+
+
+def _probability(
+    shakemap, uncertainty, target, out, soil_values, soil_uncertainty, p_cut, memory=None
+):
+    """pga_median, pga_sigma_ln, p_liquefaction, the p-based liquefiable and the domain flag
+    (``sigma_unusable`` where σ is NaN) of a ShakeMap map; ValueError naming the σ's file when
+    no cell with usable shaking has a usable σ."""
     from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
     from .probabilistic import SoilUncertainty, probability_chain
 
     lon = None if target is None else target.lon
     lat = None if target is None else target.lat
-    shaking = shakemap_shaking(shakemap, uncertainty, lon=lon, lat=lat)
+    shaking = shakemap_shaking(shakemap, uncertainty, lon=lon, lat=lat, memory=memory)
     shape = out["gamma"].shape
     n = int(np.prod(shape))
+    flag = out["domain_flag"]
+    sigma_ok = np.isfinite(shaking.pga_sigma_ln).reshape(shape)
+    shaken = (flag != FLAG["outside_shakemap"]) & (flag != FLAG["shaking_unusable"])
+    if not (sigma_ok & shaken).any():
+        if uncertainty is None:
+            source = shakemap.name
+        else:
+            source = uncertainty.name if isinstance(uncertainty, ShakeMapGrid) else uncertainty
+        raise ValueError(
+            f"{source}: STDPGA has no usable value (finite, >= 0) at any of the "
+            f"{int(shaken.sum())} cells with usable shaking: no probability map from nothing"
+        )
     soil = {
         k: (np.asarray(v, dtype=float).ravel() if np.ndim(v) else v)
         for k, v in soil_values.items()
@@ -296,4 +364,7 @@ def _probability(shakemap, uncertainty, target, out, soil_values, soil_uncertain
         "pga_sigma_ln": chain["pga_sigma_ln"].reshape(shape),
         "p_liquefaction": chain["p_liquefaction"].reshape(shape),
         "liquefiable": liq,
+        "domain_flag": np.where(
+            (flag == FLAG["computed"]) & ~sigma_ok, np.int8(FLAG["sigma_unusable"]), flag
+        ).astype(np.int8),
     }
