@@ -19,6 +19,7 @@ event expected to dominate the shaking); an event without magnitude ranks below 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -246,11 +247,22 @@ def _number(name: str, value) -> float:
 
 
 def _utc(value):
+    """An origin time as ``UTCDateTime`` (ComCat's ms since the epoch, or ISO text);
+    ValueError naming the value when it is not a time."""
     from obspy import UTCDateTime
 
-    if isinstance(value, int | float):  # ComCat GeoJSON: ms since the epoch
-        return UTCDateTime(value / 1000.0)
-    return UTCDateTime(str(value))
+    try:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ValueError
+            return UTCDateTime(value / 1000.0)  # ComCat GeoJSON: ms since the epoch
+        return UTCDateTime(str(value))
+    except Exception:  # ObsPy raises ValueError, TypeError, OverflowError...
+        raise ValueError(f"time is not a date and time: {str(value)[:40]!r}") from None
+
+
+def _json_id(obj) -> str:
+    return str(obj.get("id", "")) if isinstance(obj, dict) else ""
 
 
 def short_event_id(resource_id: str) -> str:
@@ -265,62 +277,120 @@ def short_event_id(resource_id: str) -> str:
 def events_from_obspy(catalog, source: str = "") -> list[Event]:
     """Events of an ObsPy ``Catalog`` (preferred origin and magnitude; depth m -> km)."""
     out = []
-    for ev in catalog:
+    for k, ev in enumerate(catalog):
         origin = ev.preferred_origin() or (ev.origins[0] if ev.origins else None)
         if origin is None or origin.latitude is None or origin.longitude is None:
             continue
         mag = ev.preferred_magnitude() or (ev.magnitudes[0] if ev.magnitudes else None)
-        depth_km = (origin.depth or 0.0) / 1000.0
-        out.append(
-            Event(
-                time=origin.time,
-                latitude=float(origin.latitude),
-                longitude=float(origin.longitude),
-                depth_km=depth_km,
-                magnitude=None if mag is None else float(mag.mag),
-                magnitude_type=None if mag is None else mag.magnitude_type,
-                id=short_event_id(ev.resource_id.id) if ev.resource_id else "",
-                source=source,
+        ident = short_event_id(ev.resource_id.id) if ev.resource_id else ""
+        with _naming(source or "catalog", k + 1, ident, "event"):
+            depth_km = (origin.depth or 0.0) / 1000.0
+            out.append(
+                Event(
+                    time=origin.time,
+                    latitude=float(origin.latitude),
+                    longitude=float(origin.longitude),
+                    depth_km=depth_km,
+                    magnitude=None if mag is None or mag.mag is None else float(mag.mag),
+                    magnitude_type=None if mag is None else mag.magnitude_type,
+                    id=ident,
+                    source=source,
+                )
             )
-        )
-    return out
+    return _unique_ids(out, source or "catalog")
+
+
+@contextlib.contextmanager
+def _naming(source: str, number: int, ident: str, unit: str):
+    """Re-raise an event's ValueError (or a TypeError of a malformed value) as one ValueError
+    naming the catalog, the event's place in it (``unit`` number) and its id."""
+    try:
+        yield
+    except (ValueError, TypeError, KeyError, IndexError) as exc:
+        who = f"{unit} {number}" + (f" (id {ident!r})" if ident else "")
+        why = str(exc) if not isinstance(exc, KeyError) else f"missing {exc}"
+        raise ValueError(f"catalog {source}, {who}: {why}") from None
+
+
+def _unique_ids(events: list[Event], source: str) -> list[Event]:
+    """``events``, or ValueError when two of them carry the same non-empty id (a catalog that
+    lists one earthquake twice, or two earthquakes under one name)."""
+    seen: dict[str, int] = {}
+    for k, ev in enumerate(events):
+        if not ev.id:
+            continue
+        if ev.id in seen:
+            raise ValueError(
+                f"catalog {source}: event id {ev.id!r} appears twice (events {seen[ev.id] + 1} "
+                f"and {k + 1}): duplicate ids refused (one earthquake, one id)"
+            )
+        seen[ev.id] = k
+    return events
 
 
 def _from_json(obj, source: str) -> list[Event]:
+    if isinstance(obj, dict) and obj.get("type") not in ("FeatureCollection", "Feature"):
+        with _naming(source, 1, _json_id(obj), "event"):
+            return _json_events(obj, source)
+    return _unique_ids(_json_events(obj, source), source)
+
+
+def _json_number(value, name: str) -> float:
+    """A JSON value as a float; ValueError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError(f"{name} is not a number: {value!r}") from None
+
+
+def _json_events(obj, source: str) -> list[Event]:
     if isinstance(obj, list):
-        return [e for item in obj for e in _from_json(item, source)]
+        out = []
+        for k, item in enumerate(obj):
+            with _naming(source, k + 1, _json_id(item), "item"):
+                out += _json_events(item, source)
+        return out
+    if not isinstance(obj, dict):
+        raise ValueError("event JSON: not an object or a list of objects")
     if obj.get("type") == "FeatureCollection":
-        return [e for feat in obj.get("features", []) for e in _from_json(feat, source)]
+        out = []
+        for k, feat in enumerate(obj.get("features", [])):
+            with _naming(source, k + 1, _json_id(feat), "feature"):
+                out += _json_events(feat, source)
+        return out
     if obj.get("type") == "Feature":  # ComCat GeoJSON: coordinates [lon, lat, depth km]
         props = obj.get("properties", {})
         if (obj.get("geometry") or {}).get("type") != "Point" or "time" not in props:
             return []  # e.g. a rupture polygon: not an event
-        lon, lat, depth = obj["geometry"]["coordinates"][:3]
+        coords = obj["geometry"].get("coordinates")
+        if not isinstance(coords, list) or len(coords) < 3:
+            raise ValueError(f"coordinates must be [lon, lat, depth km], got {coords!r}")
+        lon, lat, depth = coords[:3]
         return [
             Event(
                 time=_utc(props["time"]),
-                latitude=float(lat),
-                longitude=float(lon),
-                depth_km=float(depth),
-                magnitude=None if props.get("mag") is None else float(props["mag"]),
+                latitude=_json_number(lat, "latitude"),
+                longitude=_json_number(lon, "longitude"),
+                depth_km=_json_number(depth, "depth"),
+                magnitude=None if props.get("mag") is None else _json_number(props["mag"], "mag"),
                 magnitude_type=props.get("magType"),
                 id=str(obj.get("id", "")),
                 source=source,
             )
         ]
-    if not isinstance(obj, dict):
-        raise ValueError(f"event JSON {source}: not an object or a list of objects")
     missing = [k for k in ("time", "lat", "lon", "depth") if k not in obj]
     if missing:
-        raise ValueError(f"event JSON {source}: missing keys {missing}")
+        raise ValueError(f"event JSON: missing keys {missing}")
     mag = obj.get("magnitude", obj.get("mag"))
     return [
         Event(
             time=_utc(obj["time"]),
-            latitude=float(obj["lat"]),
-            longitude=float(obj["lon"]),
-            depth_km=float(obj["depth"]),
-            magnitude=None if mag is None else float(mag),
+            latitude=_json_number(obj["lat"], "lat"),
+            longitude=_json_number(obj["lon"], "lon"),
+            depth_km=_json_number(obj["depth"], "depth"),
+            magnitude=None if mag is None else _json_number(mag, "magnitude"),
             magnitude_type=obj.get("magnitude_type", obj.get("magType")),
             id=str(obj.get("id", "")),
             source=source,
@@ -353,20 +423,38 @@ def _from_csv(path: Path) -> list[Event]:
         id_col = names.get("id")
         out = []
         for row in reader:
-            mag = row.get(mag_col, "") if mag_col else ""
-            out.append(
-                Event(
-                    time=_utc(row[cols["time"]]),
-                    latitude=float(row[cols["latitude"]]),
-                    longitude=float(row[cols["longitude"]]),
-                    depth_km=float(row[cols["depth"]]),
-                    magnitude=float(mag) if mag not in ("", None) else None,
-                    magnitude_type=(row.get(type_col) or None) if type_col else None,
-                    id=row.get(id_col, "") if id_col else "",
-                    source=str(path),
+            ident = (row.get(id_col) or "") if id_col else ""
+            with _naming(str(path), reader.line_num, ident, "line"):
+                mag = row.get(mag_col, "") if mag_col else ""
+                out.append(
+                    Event(
+                        time=_utc(_field(row, cols["time"])),
+                        latitude=_csv_number(row, cols["latitude"]),
+                        longitude=_csv_number(row, cols["longitude"]),
+                        depth_km=_csv_number(row, cols["depth"]),
+                        magnitude=_csv_number(row, mag_col) if mag not in ("", None) else None,
+                        magnitude_type=(row.get(type_col) or None) if type_col else None,
+                        id=ident,
+                        source=str(path),
+                    )
                 )
-            )
-    return out
+    return _unique_ids(out, str(path))
+
+
+def _field(row: dict, column: str) -> str:
+    value = row.get(column)
+    if value is None or not str(value).strip():
+        raise ValueError(f"{column} is empty")
+    return value
+
+
+def _csv_number(row: dict, column: str) -> float:
+    """The number in ``column`` of a CSV row; ValueError naming the column."""
+    value = _field(row, column)
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError(f"{column} is not a number: {value!r}") from None
 
 
 def read_catalog(path: str | Path) -> list[Event]:

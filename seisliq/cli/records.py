@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._args import Renamed, nonnegative, positive
+from ._args import Renamed, nonnegative, positive, size_bytes
 
 
 def register(subparsers) -> None:
@@ -70,6 +70,13 @@ def register(subparsers) -> None:
         "sigma_v), box (mu)",
     )
     p.add_argument("--full-response", action="store_true", help="remove the full response")
+    p.add_argument(
+        "--memory",
+        type=size_bytes,
+        help="memory budget, e.g. 2G (default: half the RAM, at most 4G): a file or trace "
+        "whose processing would pass it (estimated from its header before reading) is refused "
+        "in the report with the estimate",
+    )
     p.add_argument("-o", "--output", required=True, help="records table (CSV)")
     p.add_argument("--components", help="per-component table (CSV)")
     p.add_argument(
@@ -150,6 +157,7 @@ def _run(args) -> int:
         layer_depth=args.layer_depth,
         progress=not args.no_progress,
         threshold=args.threshold,
+        memory=args.memory,
     )
     write_csv(result.records, out)
     write_csv(result.report, report)

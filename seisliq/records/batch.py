@@ -19,9 +19,11 @@ from .._checks import renamed_keywords
 from .._io import atomic_write
 from ..constants import G
 from ..events import Event, read_catalog
+from ..maps.budget import format_bytes
 from ..materials import Soil
 from .compare import compare_with_theory, sinking_columns
 from .formats import read_waveforms
+from .memory import BASE_BYTES, default_budget
 from .metrics import Processing, _peak_frequency, component_metrics
 from .reading import (
     META_SUFFIXES,
@@ -245,6 +247,7 @@ def process_records(
     rho_b: float = 1030.0,
     progress: bool = False,
     threshold: str = "paper",
+    memory: int | None = None,
 ) -> BatchResult:
     """Process files and folders of strong-motion records (see the package docstring).
 
@@ -266,6 +269,10 @@ def process_records(
     progress : bool                   show a tqdm progress bar on stderr
     threshold : str                   Γ_L's mechanism of the theory columns
                                       (:data:`seisliq.theory.THRESHOLDS`)
+    memory : int                      memory budget [bytes] (default: half the RAM, at most
+                                      4 GiB): a file or trace whose processing would pass it
+                                      is refused in the report with the estimate
+                                      (:mod:`seisliq.records.memory`)
 
     Returns
     -------
@@ -276,6 +283,12 @@ def process_records(
     if frequency not in ("peak", "mean"):
         raise ValueError(f"frequency must be 'peak' or 'mean', got {frequency!r}")
     processing = processing or Processing()
+    budget = default_budget() if memory is None else int(memory)
+    if budget < BASE_BYTES:
+        raise ValueError(
+            f"memory out of domain: allowed at least {format_bytes(BASE_BYTES)} (the "
+            f"interpreter and its libraries), got {format_bytes(budget)}"
+        )
     files, skipped = scan_paths(paths)
     if not files and not skipped:
         raise ValueError("paths: no file found")
@@ -301,7 +314,7 @@ def process_records(
             kind, obj = read_metadata(f)
         except Exception as meta_exc:  # not metadata: maybe a waveform after all
             try:
-                read_waveforms(f)
+                read_waveforms(f, budget)
             except ValueError:
                 problems.append(
                     Problem(
@@ -337,6 +350,7 @@ def process_records(
             user_units=user_units,
             processing=processing,
             full_response=full_response,
+            memory=budget,
         )
         problems += probs
         for rec in records:

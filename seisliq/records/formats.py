@@ -16,13 +16,24 @@ sniffers need text marks in a file's first lines, so no binary file is claimed b
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["TRUNCATION_NOTE", "UNSAFE_FORMATS", "mseed_truncation", "read_waveforms"]
+from .memory import check_samples, check_text, header_samples
+from .readers._common import FormatError
+
+__all__ = [
+    "SAMPLING_RATE_RANGE_HZ",
+    "TRUNCATION_NOTE",
+    "UNSAFE_FORMATS",
+    "check_sampling_rate",
+    "mseed_truncation",
+    "read_waveforms",
+]
 
 #: ObsPy waveform formats never used on user data: reading them can run code (PICKLE is a
 #: Python pickle: unpickling a crafted file executes arbitrary code). Excluded from detection
@@ -76,16 +87,64 @@ def _waveform_plugins() -> list:
     return _WAVEFORM_PLUGINS
 
 
+#: Sampling rates accepted from a header [Hz]: strong-motion instruments record at 20 to 1000
+#: Hz (K-NET and KiK-net at 100 and 200 Hz); below 1 Hz no strong-motion band survives the
+#: processing, above 10 kHz no accelerograph records (a header value there is corrupt).
+SAMPLING_RATE_RANGE_HZ = (1.0, 10_000.0)
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_KNET_RATE = re.compile(rf"^\s*({_NUMBER})\s*Hz\s*$", re.IGNORECASE)
+#: ``3920(gal)/6170801``: the unit is checked by :func:`seisliq.records.units.knet_units_check`
+_KNET_SCALE = re.compile(rf"^\s*({_NUMBER})\s*\(([^)]*)\)\s*/\s*({_NUMBER})\s*$")
+
+
+def check_sampling_rate(rate: float, what: str) -> None:
+    """Refuse a sampling rate outside :data:`SAMPLING_RATE_RANGE_HZ` (ValueError naming
+    ``what``, the file and field it comes from)."""
+    lo, hi = SAMPLING_RATE_RANGE_HZ
+    if not (math.isfinite(rate) and lo <= rate <= hi):
+        raise ValueError(
+            f"{what}: sampling rate {rate:g} Hz is outside {lo:g}-{hi:g} Hz (the rates of "
+            "strong-motion instruments): a corrupt header"
+        )
+
+
+def _knet_field(header: list[str], name: str, pattern: re.Pattern, path: Path):
+    """The values of the K-NET header line ``name`` parsed whole (ObsPy keeps only the leading
+    digits: '1e9Hz' became 1 Hz, '2.94e3(gal)' 2 gal); FormatError when it does not parse."""
+    line = next((ln for ln in header if ln.startswith(name)), None)
+    text = "" if line is None else line[len(name) :].strip()
+    m = pattern.match(text)
+    if m is None:
+        err = FormatError(f"K-NET header '{name}' of {path.name} is {text!r}: not readable")
+        err.format = "KNET"
+        raise err
+    return [float(g) for k, g in enumerate(m.groups()) if pattern is not _KNET_SCALE or k != 1]
+
+
 def _read_knet(path: Path):
     """K-NET/KiK-net ASCII with ObsPy's header parser and a vectorised sample parser.
 
     The same Stream as ObsPy's reader (tested on every shared file), whose per-sample Python
-    float() loop costs more than the whole processing of a record.
+    float() loop costs more than the whole processing of a record. The sampling rate and the
+    scale factor are parsed whole (ObsPy keeps their leading digits only) and checked: a rate
+    outside :data:`SAMPLING_RATE_RANGE_HZ`, a scale that is not finite and positive, are
+    refused (FormatError naming the field). At most ``MAX_TEXT_BYTES`` are read.
     """
     from obspy import Stream, Trace
     from obspy.core import Stats
     from obspy.io.nied.knet import _read_knet_hdr
 
+    from .readers._common import MAX_TEXT_BYTES
+
+    size = Path(path).stat().st_size
+    if size > MAX_TEXT_BYTES:
+        err = FormatError(
+            f"K-NET file of {size >> 20} MiB is larger than the {MAX_TEXT_BYTES >> 20} MiB a "
+            "strong-motion text file may be: refused"
+        )
+        err.format = "KNET"
+        raise err
     raw = Path(path).read_bytes()
     lines = raw.split(b"\n")
     i = next((k for k, line in enumerate(lines) if line.startswith(b"Memo")), None)
@@ -93,6 +152,23 @@ def _read_knet(path: Path):
         raise ValueError("K-NET header without its 'Memo.' line")
     header = [ln.decode() + "\n" for ln in lines[: i + 1]]
     hdr = _read_knet_hdr(header)
+    (rate,) = _knet_field(header, "Sampling Freq(Hz)", _KNET_RATE, path)
+    try:
+        check_sampling_rate(rate, f"K-NET header 'Sampling Freq(Hz)' of {Path(path).name}")
+    except ValueError as exc:
+        err = FormatError(str(exc))
+        err.format = "KNET"
+        raise err from None
+    num, denom = _knet_field(header, "Scale Factor", _KNET_SCALE, path)
+    if not (math.isfinite(num) and math.isfinite(denom) and num > 0 and denom > 0):
+        err = FormatError(
+            f"K-NET header 'Scale Factor' of {Path(path).name} is {num:g}(gal)/{denom:g}: "
+            "allowed finite and positive"
+        )
+        err.format = "KNET"
+        raise err
+    hdr["sampling_rate"] = rate
+    hdr["calib"] = 0.01 * num / denom
     body = b" ".join(lines[i + 1 :])
     try:  # K-NET samples are integer counts: NumPy's C integer parser, whole string or error
         with warnings.catch_warnings():
@@ -160,12 +236,12 @@ def mseed_truncation(path: Path) -> str | None:
     return None
 
 
-def _read_strong_motion_text(path: str):
+def _read_strong_motion_text(path: str, memory: tuple[int, int] | None = None):
     """Stream of a file one of seisliq's own text readers claims, or None when none does.
 
     A reader's FormatError keeps its message and gains the format's name (``.format``); any
     other exception of a reader is turned into a FormatError naming the reader, so that one
-    file never stops a batch.
+    file never stops a batch. ``memory`` is (budget, samples held) of :func:`read_waveforms`.
     """
     from . import readers
 
@@ -174,6 +250,8 @@ def _read_strong_motion_text(path: str):
     reader = readers.detect(path, head)
     if reader is None:
         return None
+    if memory is not None:
+        check_text(Path(path).stat().st_size, *memory, source=f"{reader.name} text")
     try:
         stream = reader.read(Path(path))
     except readers.FormatError as exc:
@@ -188,8 +266,8 @@ def _read_strong_motion_text(path: str):
     return stream
 
 
-def _detect_and_read(path: str):
-    stream = _read_strong_motion_text(path)
+def _detect_and_read(path: str, memory: tuple[int, int] | None = None):
+    stream = _read_strong_motion_text(path, memory)
     if stream is not None:
         return stream
     for name, is_format, read_format in _waveform_plugins():
@@ -198,6 +276,12 @@ def _detect_and_read(path: str):
         except Exception:  # a detector that chokes on foreign bytes: not its format
             claimed = False
         if claimed:
+            if memory is not None and name == "KNET":
+                check_text(Path(path).stat().st_size, *memory, source="K-NET text")
+            elif memory is not None:
+                stated = header_samples(path, name)
+                if stated is not None:
+                    check_samples(stated, *memory, source=f"stated by its {name} header")
             stream = _read_knet(Path(path)) if name == "KNET" else read_format(path)
             for tr in stream:
                 tr.stats._format = name
@@ -262,8 +346,13 @@ def _unclaimed_reason(path: Path) -> str:
     return f"named as {fmt}, and its {fmt} header fails the format's own consistency check"
 
 
-def read_waveforms(path: Path):
+def read_waveforms(path: Path, budget: int | None = None, held: int = 0):
     """ObsPy stream of ``path`` and the warnings ObsPy gave; raises ValueError when unreadable.
+
+    With a memory ``budget`` [bytes] (and ``held``, the samples of its folder read before), a
+    file whose header states more samples than the budget lets process (MiniSEED, SAC; the
+    size of a text file) is refused before its samples are read:
+    :class:`seisliq.records.memory.RecordMemoryError` with the estimate.
 
     Format detection is ObsPy's (its plugins' ``isFormat``; MiniSEED, SAC and K-NET tried
     first), without the formats of :data:`UNSAFE_FORMATS`: a file is never unpickled. Files
@@ -275,17 +364,18 @@ def read_waveforms(path: Path):
     import tempfile
 
     path = Path(path)
+    memory = None if budget is None else (int(budget), int(held))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             data = _decompressed(path)
             if data is None:
-                stream = _detect_and_read(str(path))
+                stream = _detect_and_read(str(path), memory)
             else:
                 with tempfile.TemporaryDirectory(prefix="seisliq-") as tmp:
                     inner = Path(tmp) / path.stem
                     inner.write_bytes(data)
-                    stream = _detect_and_read(str(inner))
+                    stream = _detect_and_read(str(inner), memory)
                     if stream and stream[0].stats._format == "MSEED":
                         cut = mseed_truncation(inner)
                         if cut:

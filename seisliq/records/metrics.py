@@ -277,41 +277,62 @@ def component_metrics(
         raise ValueError(f"dt out of domain: allowed > 0 s, got {dt}")
     f_hp, f_lp = p.band(dt)
     n = a.size
-    t = np.arange(n) * dt
+    # (temporaries are released as soon as they are used: the peak memory of a long record is
+    # that of its spectra, :data:`PEAK_BYTES_PER_SAMPLE`; the arithmetic is unchanged)
 
     # 1. baseline: least-squares line (closed form, no polyfit conditioning issues)
-    tc = t - t.mean()
+    tc = np.arange(n) * dt
+    tc -= tc.mean()
     slope = (tc * a).sum() / (tc * tc).sum()
-    a = a - a.mean() - slope * tc
+    tc *= slope
+    a = a - a.mean()
+    a -= tc
+    del tc
     pga = float(np.max(np.abs(a)))
-    a2 = a * a
-    husid = np.cumsum(a2)
+    husid = np.cumsum(a * a)
     total = float(husid[-1])
     arias = float(np.pi / (2.0 * G) * total * dt)
-    duration = _husid_times(husid / total, dt, *p.duration_range) if total > 0 else 0.0
+    if total > 0:
+        husid /= total
+        duration = _husid_times(husid, dt, *p.duration_range)
+    else:
+        duration = 0.0
+    del husid
 
-    # 2. taper
+    # 2. taper (``a`` is already a copy of the input)
     m = int(np.floor(p.taper * n))
     if m > 0:
         ramp = 0.5 * (1.0 - np.cos(np.pi * np.arange(m) / m))
-        a = a.copy()
         a[:m] *= ramp
         a[n - m :] *= ramp[::-1]
 
     # 3. band-pass + integration in the frequency domain
     nfft = sfft.next_fast_len(max(2 * n, int(np.ceil(1.0 / (RATHJE_MAX_DF_HZ * dt)))), real=True)
     spec = sfft.rfft(a, nfft)
-    f = sfft.rfftfreq(nfft, dt)
-    fp = f[1:]
+    del a
+    fp = sfft.rfftfreq(nfft, dt)[1:]
+    fas = np.abs(spec[1:])
+    fas *= dt
     order2 = 2 * p.poles
-    gain = 1.0 / ((1.0 + (f_hp / fp) ** order2) * (1.0 + (fp / f_lp) ** order2))
-    vspec = np.zeros_like(spec)
-    vspec[1:] = spec[1:] * gain / (2j * np.pi * fp)
-    v = sfft.irfft(vspec, nfft)[:n]
-    pgv = float(np.max(np.abs(v)))
+    lo = f_hp / fp
+    lo **= order2
+    lo += 1.0
+    gain = fp / f_lp
+    gain **= order2
+    gain += 1.0
+    gain *= lo
+    del lo
+    np.divide(1.0, gain, out=gain)
+    vspec = spec  # the spectrum becomes the velocity's in place (its amplitudes are in fas)
+    del spec
+    vspec[0] = 0.0
+    vspec[1:] *= gain
+    del gain
+    vspec[1:] /= 2j * np.pi * fp
+    pgv = float(np.max(np.abs(sfft.irfft(vspec, nfft, overwrite_x=True)[:n])))
+    del vspec
 
     # 4. spectrum: smoothed peak and Rathje mean period
-    fas = np.abs(spec[1:]) * dt
     centers_in = (LOG_GRID >= f_hp) & (LOG_GRID <= f_lp)
     smooth = np.full(LOG_GRID.shape, np.nan)
     reach = 10.0 ** (_KO_CUTOFF / KONNO_OHMACHI_B)

@@ -23,12 +23,14 @@ import numpy as np
 from .._xml import check_xml
 from ..events import Event, read_catalog
 from .event_check import EventCheck, assign_event
-from .formats import TRUNCATION_NOTE, read_waveforms
+from .formats import TRUNCATION_NOTE, check_sampling_rate, read_waveforms
+from .memory import RecordMemoryError, check_samples, default_budget
 from .metrics import Processing
 from .readers import FormatError, NotATimeSeries
 from .readers._common import CUT_NOTE
 from .units import (
     SAC_IACC,
+    STANDARD_GRAVITY,
     UnitError,
     UserUnits,
     gravity_scale,
@@ -56,6 +58,13 @@ META_SUFFIXES = frozenset({".xml", ".quakeml", ".qml", ".json", ".geojson", ".cs
 SAC_NOT_ACCELERATION = frozenset({6, 7})
 #: SAC depths at or above this are taken as metres (SAC changed EVDP from km to m) [-]
 SAC_DEPTH_METRES_ABOVE = 1000.0
+#: Largest plausible peak ground acceleration [g]: the largest recorded is about 4.4 g
+#: (IWTH25, 2008 Iwate-Miyagi Nairiku; Aoi et al. 2008, Science 322, 727-730,
+#: doi:10.1126/science.1163113); 10 g leaves room for a larger one, not for a corrupt sample
+#: (a K-NET spike gave Γ 5e28) or a unit error. As ``seisliq.maps.readers.shakemap_grid``.
+MAX_PGA_G = 10.0
+#: Start of the flag of a channel whose samples are all equal (dead, or a constant).
+DEAD_NOTE = "dead channel"
 #: A component whose time span falls short of its record's longest by more than this many
 #: seconds and this fraction of the longest span is flagged as cut short [s], [-]
 SPAN_SHORTFALL_S = 2.0
@@ -347,7 +356,9 @@ def _convert(trace, path, fmt, inventory, user_units, processing, full_response,
         return np.asarray(trace.data, dtype=np.float64), f"{fmt} header: {own['scale']}"
     if fmt == "KNET":
         knet_units_check(path, trace)
-        return trace.data.astype(np.float64) * trace.stats.calib, "K-NET scale factor (gal)"
+        acc = trace.data.astype(np.float64)
+        acc *= trace.stats.calib
+        return acc, "K-NET scale factor (gal)"
     if response_units(inventory, trace.id, trace.stats.starttime) is not None:
         tr = trace.copy()
         source = trace_from_response(tr, inventory, processing.band(dt), full_response)
@@ -358,10 +369,9 @@ def _convert(trace, path, fmt, inventory, user_units, processing, full_response,
             "not acceleration (8, IACC)"
         )
     if user_units is not None:
-        return (
-            trace.data.astype(np.float64) * user_units.factor,
-            f"user: data x {user_units.gain:g} in {user_units.units}",
-        )
+        acc = trace.data.astype(np.float64)
+        acc *= user_units.factor
+        return acc, f"user: data x {user_units.gain:g} in {user_units.units}"
     if fmt == "SAC":
         idep = trace.stats.sac.get("idep")
         if idep != SAC_IACC:
@@ -384,6 +394,20 @@ def _convert(trace, path, fmt, inventory, user_units, processing, full_response,
     )
 
 
+def _implausible_peak(acc: np.ndarray) -> str:
+    """Why a component's peak acceleration about its mean is not physical ("" when it is):
+    above :data:`MAX_PGA_G` g (computed without a temporary array)."""
+    mean = float(acc.mean())
+    peak = max(float(acc.max()) - mean, mean - float(acc.min()))
+    if peak > MAX_PGA_G * STANDARD_GRAVITY:
+        return (
+            f"peak acceleration {peak:.4g} m/s2 ({peak / STANDARD_GRAVITY:.4g} g) about the mean: "
+            f"not physical, allowed up to {MAX_PGA_G:g} g (the largest recorded is about 4.4 g): "
+            "a corrupt sample or a unit error"
+        )
+    return ""
+
+
 def _flags(comps: list[Component]) -> list[str]:
     """Doubts about a record's data: a component read from a truncated file, or one whose span
     falls well short of its partners' (a cut file, a lost end): its peak may be missed."""
@@ -394,6 +418,12 @@ def _flags(comps: list[Component]) -> list[str]:
         flags += [
             f"{c.channel}: {n}" for n in c.notes if n.startswith((TRUNCATION_NOTE, CUT_NOTE))
         ]
+        lo, hi = float(c.acceleration.min()), float(c.acceleration.max())
+        if lo == hi:
+            flags.append(
+                f"{c.channel}: {DEAD_NOTE} (all {c.acceleration.size} samples equal "
+                f"{lo:g} m/s2): no shaking measured, its PGA of 0 is not a rigid soil's"
+            )
         short = longest - spans[c.channel]
         if short > max(SPAN_SHORTFALL_S, SPAN_SHORTFALL_FRACTION * longest):
             flags.append(
@@ -442,19 +472,33 @@ def read_folder(
     user_units: UserUnits | None = None,
     processing: Processing | None = None,
     full_response: bool = False,
+    memory: int | None = None,
 ) -> tuple[list[Record], list[Problem]]:
     """Records of waveform ``files`` (one folder), and the problems met.
 
     ``events`` are the catalog events available to these records (given and found in the
     folder); the match rule is :func:`seisliq.events.match_event`, and the event found must
     fit the record's start time (:func:`seisliq.records.event_check.assign_event`).
+    ``memory`` is the budget [bytes] (default :func:`seisliq.records.memory.default_budget`):
+    a file or trace whose processing, with the folder's records read before it, would pass it
+    is refused with the estimate (:mod:`seisliq.records.memory`), before its samples are read
+    where its header states their number.
+
+    Plausibility (refused per trace, with the reason): a sampling rate outside
+    :data:`seisliq.records.formats.SAMPLING_RATE_RANGE_HZ`; a peak acceleration about the mean
+    above :data:`MAX_PGA_G`. Flagged per record: a dead (constant) channel.
     """
     processing = processing or Processing()
+    budget = default_budget() if memory is None else int(memory)
     problems: list[Problem] = []
     raw = []  # (path, trace, format, warnings)
+    held = 0  # samples of the traces kept so far
     for path in files:
         try:
-            stream, caught = read_waveforms(path)
+            stream, caught = read_waveforms(path, budget, held)
+        except RecordMemoryError as exc:
+            problems.append(Problem(path_text(path), "refused", f"memory: {exc}"))
+            continue
         except NotATimeSeries as exc:
             problems.append(Problem(path_text(path), "refused", f"{exc.format} file: {exc}"))
             continue
@@ -495,6 +539,15 @@ def read_folder(
                     )
                 )
                 continue
+            try:
+                check_sampling_rate(rate, f"{fmt} header of {tr.id}")
+                check_samples(tr.stats.npts, budget, held, source=f"{fmt} trace {tr.id}")
+            except RecordMemoryError as exc:
+                problems.append(Problem(path_text(path), "refused", f"memory: {exc}", tr.id))
+                continue
+            except ValueError as exc:
+                problems.append(Problem(path_text(path), "refused", str(exc), tr.id))
+                continue
             if np.ma.isMaskedArray(tr.data) and np.ma.count_masked(tr.data):
                 problems.append(
                     Problem(path_text(path), "refused", "data gaps in the trace", trace_id=tr.id)
@@ -506,6 +559,7 @@ def read_folder(
                 )
                 continue
             raw.append((str(path), tr, fmt, caught))
+            held += tr.stats.npts
 
     doubts_of: dict[str, int] = defaultdict(int)  # header notes of each file, all traces
     for path, tr, _, _ in raw:
@@ -551,6 +605,10 @@ def read_folder(
                     problems.append(
                         Problem(path_text(path), "refused", "non-finite samples", tr.id)
                     )
+                    continue
+                implausible = _implausible_peak(acc)
+                if implausible:
+                    problems.append(Problem(path_text(path), "refused", implausible, tr.id))
                     continue
                 knet = tr.stats.get("knet", {})
                 own = tr.stats.get("seisliq", {})

@@ -147,7 +147,8 @@ def batch(hostile_folder):
     from seisliq.records import UserUnits
 
     before = digests(folder)
-    result = process_records([folder], get_soil("clay"), user_units=UserUnits("m/s2", 1.0))
+    # the traces peak at 1000 counts: in mm/s2 a physical 0.1 g (in m/s2, 102 g is refused)
+    result = process_records([folder], get_soil("clay"), user_units=UserUnits("mm/s2", 1.0))
     assert digests(folder) == before, "an input file was modified"
     return result
 
@@ -219,7 +220,7 @@ def test_component_cut_short_is_flagged_and_a_bad_sibling_keeps_its_own_reason(t
     bad = bytearray((tmp_path / "XX.HOST..HNZ.sac").read_bytes())
     bad[0:4] = np.float32(0.0).tobytes()  # delta = 0: a 0 Hz header
     (tmp_path / "XX.HOST..HNZ.sac").write_bytes(bytes(bad))
-    result = process_records([tmp_path], get_soil("clay"), user_units=UserUnits("m/s2", 1.0))
+    result = process_records([tmp_path], get_soil("clay"), user_units=UserUnits("mm/s2", 1.0))
     rep = result.report.set_index(result.report["path"].map(lambda p: Path(p).name))
     assert "sampling rate 0 Hz" in rep.loc["XX.HOST..HNZ.sac", "reason"]
     assert len(result.records) == 1  # the good siblings make their record
