@@ -22,6 +22,8 @@ BHRC       Building and Housing Research Center    V1 uncorrected
 CWB        Central Weather Bureau, Taiwan          ASCII, three components a file
 UNAM       Instituto de Ingenieria, UNAM, Mexico   ASCII (format 2.0)
 RENADIC    RENADIC, Universidad de Chile           V1 uncorrected
+SMC        USGS National Strong-Motion Project     V1 uncorrected, V2 corrected (one component)
+AFAD       AFAD, Turkey (TR-NSMN, network TK)      ASCII, three components a file
 =========  ======================================  =============================================
 """
 
@@ -32,7 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import bhrc, cosmos, cwb, dmg, esm, geonet, renadic, unam, usc
+from . import afad, bhrc, cosmos, cwb, dmg, esm, geonet, renadic, smc, unam, usc
 from ._common import FormatError, NotATimeSeries
 
 if TYPE_CHECKING:
@@ -61,7 +63,7 @@ def _reader(module) -> Reader:
 #: Detection order: the sniffers are mutually exclusive on the shared corpus (tested), and the
 #: specific ones (RENADIC, USC, BHRC: CSMIP-like headers with their own marks) come before DMG.
 READERS: tuple[Reader, ...] = tuple(
-    _reader(m) for m in (cosmos, renadic, usc, bhrc, dmg, geonet, esm, cwb, unam)
+    _reader(m) for m in (cosmos, renadic, usc, bhrc, dmg, geonet, esm, cwb, unam, smc, afad)
 )
 
 
