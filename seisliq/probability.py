@@ -65,6 +65,10 @@ DEFAULT_NODES = 7
 #: Φ table: z from -Z_MAX to Z_MAX in steps of 1/Z_STEPS_PER_UNIT.
 Z_MAX = 9.0
 Z_STEPS_PER_UNIT = 128
+#: Tolerance of a cell's quadrature weights summing to more than 1 [-]: Gauss-Legendre
+#: weights from :func:`quantile_nodes` sum to 1 within ~1e-15 (K <= 64); 1e-9 leaves room
+#: for weights rounded by a caller, not for a weight that is really too large.
+WEIGHT_SUM_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -256,21 +260,54 @@ def exceedance(
     ln_threshold : (N,), (N, K), (K,) or scalar
         ln of the threshold at the K quadrature nodes of the threshold's other inputs; a (K,)
         array is the same nodes for every cell
-    weights : (K,) or (N, K), optional  quadrature weights (default one node of weight 1); per
-                                      cell they may sum to less than 1 (the rest of the mass
-                                      cannot liquefy: a dry column)
+    weights : (K,) or (N, K), optional  quadrature weights (default one node of weight 1),
+                                      finite and >= 0; per cell they sum to at most 1 (within
+                                      :data:`WEIGHT_SUM_RTOL`) and may sum to less (the rest of
+                                      the mass cannot liquefy: a dry column). Others are
+                                      refused, not clipped.
 
     Returns
     -------
     (N,) float64 in [0, 1]; NaN where an input is NaN.
     """
     x, s, c, w, n = _shape_inputs(ln_median, sigma_ln, ln_threshold, weights)
-    if s.size and not np.fmin.reduce(s, axis=None) > 0 and np.any(s <= 0):
-        raise ValueError("sigma_ln out of domain: allowed > 0 (NaN for unknown)")
+    _check_sigma(s, "sigma_ln")
+    if weights is not None:
+        _check_weights(w)
+    return _exceedance(x, s, c, w, n)
+
+
+def _check_sigma(s: NDArray[np.float64], name: str) -> None:
+    """σ of a lognormal: finite and > 0, NaN for unknown (one scan when every value is)."""
+    if not s.size or (np.fmin.reduce(s, axis=None) > 0 and np.fmax.reduce(s, axis=None) < np.inf):
+        return
+    if np.any((s <= 0) | (s == np.inf)):
+        raise ValueError(f"{name} out of domain: allowed finite and > 0 (NaN for unknown)")
+
+
+def _exceedance(x, s, c, w, n) -> NDArray[np.float64]:
+    """The kernel of :func:`exceedance` on checked, shaped inputs (weights may be NaN: the
+    cell is unknown)."""
     out = np.empty(n)
     cdf, pdf = _table()
     _kernel()(x, s, c, w, cdf, pdf, out)
     return out
+
+
+def _check_weights(w: NDArray[np.float64]) -> None:
+    """Quadrature weights: finite, >= 0, each cell's summing to at most 1 (to
+    :data:`WEIGHT_SUM_RTOL`); a sum below 1 is the mass that cannot liquefy (a dry column)."""
+    if not np.all(np.isfinite(w)):
+        raise ValueError("weights out of domain: allowed finite (NaN or inf given)")
+    if np.any(w < 0):
+        raise ValueError(f"weights out of domain: allowed >= 0, got {float(w.min()):g}")
+    total = w.sum(axis=1)
+    if np.any(total > 1.0 + WEIGHT_SUM_RTOL):
+        raise ValueError(
+            f"weights out of domain: a cell's weights must sum to <= 1 (within "
+            f"{WEIGHT_SUM_RTOL:g}; below 1: the mass that cannot liquefy), got "
+            f"{float(total.max()):.17g}"
+        )
 
 
 def exceedance_reference(ln_median, sigma_ln, ln_threshold, weights=None) -> NDArray[np.float64]:
@@ -307,8 +344,11 @@ def _wet_water_table_nodes(L, H, n: int):
     if not isinstance(L, TruncatedNormal) or L.sd == 0:
         value = L.mean if isinstance(L, TruncatedNormal) else L
         v = np.asarray(value, dtype=np.float64).reshape(-1, 1, 1)
-        wet = (v == 0) | (H[:, :, None] > v)  # L = 0: saturated to the surface, at any H
-        return v, np.where(wet, 1.0, 0.0)
+        Hk = H[:, :, None]
+        wet = (v == 0) | (Hk > v)  # L = 0: saturated to the surface, at any H
+        # an unknown L or H (NaN) is not a dry column: weight 1 on a NaN threshold, so p is NaN
+        unknown = np.isnan(v) | np.isnan(Hk)
+        return v, np.where(wet | unknown, 1.0, 0.0)
     from scipy.special import ndtr, ndtri
 
     m = np.asarray(L.mean, dtype=np.float64).reshape(-1, 1, 1)
@@ -409,7 +449,11 @@ def liquefaction_probability(
 
     Returns
     -------
-    (N,) float64 in [0, 1]; NaN where the shaking or the soil is unknown or out of domain.
+    float64 array of the inputs' broadcast shape (a 0-d input gives shape (1,)), in [0, 1];
+    NaN where the shaking or the soil is unknown (NaN) or out of domain.
+
+    ``gamma_sigma_ln`` is refused (ValueError) where negative or infinite, and where it is 0
+    with an exactly known μ (as :func:`exceedance` refuses σ <= 0).
     """
     from .theory import THRESHOLDS
 
@@ -421,14 +465,64 @@ def liquefaction_probability(
         mu_median, mu_sigma = float(mu), 0.0
         if not (math.isfinite(mu_median) and mu_median > 0):
             raise ValueError(f"mu out of domain: allowed > 0 for a probability, got {mu}")
-    g = np.asarray(gamma_median, dtype=np.float64).ravel()
-    sig = np.asarray(gamma_sigma_ln, dtype=np.float64).ravel()
+    shape = _cell_shape(
+        gamma_median=gamma_median, gamma_sigma_ln=gamma_sigma_ln, rho_g=rho_g,
+        water_table_depth=water_table_depth, layer_depth=layer_depth, porosity=porosity,
+    )  # fmt: skip
+    g = _on_cells(gamma_median, shape)
+    sig = _on_cells(gamma_sigma_ln, shape)
+    if np.any((sig < 0) | (sig == np.inf)):
+        raise ValueError("gamma_sigma_ln out of domain: allowed finite and >= 0 (NaN: unknown)")
+    rho_g, porosity = (_on_cells(v, shape) if np.ndim(v) else v for v in (rho_g, porosity))
+    water_table_depth, layer_depth = (
+        _depth_on_cells(v, shape) for v in (water_table_depth, layer_depth)
+    )
     ln_factor, w = threshold_nodes(
         rho_g, water_table_depth, layer_depth, rho_w, nodes, threshold=threshold,
         porosity=porosity,
     )  # fmt: skip
     c = np.where(w > 0, math.log(mu_median) + ln_factor, 0.0)
     s_tot = np.sqrt(sig * sig + mu_sigma * mu_sigma)
+    _check_sigma(s_tot, "gamma_sigma_ln (combined with mu's)")
     with np.errstate(divide="ignore", invalid="ignore"):
         x = np.where(g > 0, np.log(g), np.nan)
-    return exceedance(x, s_tot, c, w)
+    x, s_tot, c, w, n = _shape_inputs(x, s_tot, c, w)
+    p = _exceedance(x, s_tot, c, w, n)
+    return p.reshape(shape) if shape else p
+
+
+def _depth_value(v):
+    return v.value if isinstance(v, Fixed) else v
+
+
+def _cell_shape(**inputs) -> tuple[int, ...]:
+    """The broadcast shape of the per-cell inputs (a distribution's mean counts); ValueError
+    naming the first that does not fit."""
+    shape: tuple[int, ...] = ()
+    for name, v in inputs.items():
+        v = _depth_value(v)
+        v = v.mean if isinstance(v, TruncatedNormal) else v
+        try:
+            shape = np.broadcast_shapes(shape, np.shape(v))
+        except ValueError:
+            raise ValueError(
+                f"{name} has shape {np.shape(v)}, which does not broadcast with the other "
+                f"inputs' shape {shape}"
+            ) from None
+    return shape
+
+
+def _on_cells(v, shape) -> NDArray[np.float64]:
+    """``v`` broadcast to the cells' ``shape``, flat."""
+    return np.broadcast_to(np.asarray(v, dtype=np.float64), shape).ravel()
+
+
+def _depth_on_cells(v, shape):
+    """A depth input (number, array or TruncatedNormal) on the cells: arrays and means
+    broadcast to ``shape`` and flattened; numbers kept."""
+    v = _depth_value(v)
+    if isinstance(v, TruncatedNormal):
+        if np.ndim(v.mean) == 0:
+            return v
+        return TruncatedNormal(_on_cells(v.mean, shape), v.sd, v.lower)
+    return _on_cells(v, shape) if np.ndim(v) else v

@@ -187,7 +187,7 @@ def test_map_cli_threshold_and_frequency_law(tmp_path, capsys):
         assert ds.attrs["threshold"] == "effective_stress"
     code = main([*base, "--frequency-law", "records", "-o", str(tmp_path / "x.nc")])
     assert code == 2
-    assert "frequency_law" in capsys.readouterr().err
+    assert "--frequency-law" in capsys.readouterr().err
     paper = [*base, "--shaking", "paper", "--frequency-law", "records", "--no-land-mask"]
     assert main([*paper, "-o", str(tmp_path / "p.nc"), "--no-plot"]) == 0
     with xr.open_dataset(tmp_path / "p.nc") as ds:

@@ -67,8 +67,8 @@ def register(subparsers) -> None:
     shake.add_argument(
         "--tectonic",
         choices=("active", "interface", "inslab", "stable"),
-        default="active",
-        help="tectonic setting: its default model and mechanism (default active)",
+        default=None,
+        help="gmm route: tectonic setting, its default model and mechanism (default active)",
     )
     shake.add_argument("--rupture", type=nonempty, metavar="JSON", help="ShakeMap rupture.json")
     shake.add_argument("--strike", type=finite, help="rupture strike [degrees]")
@@ -117,7 +117,10 @@ def register(subparsers) -> None:
         "--nodes", type=positive_int, help="quadrature nodes per uncertain depth (7)"
     )
     soil.add_argument(
-        "--p-cut", type=probability, default=0.5, help="liquefiable where p >= this (0.5)"
+        "--p-cut",
+        type=probability,
+        default=None,
+        help="gmm, shakemap routes: liquefiable where p >= this (0.5)",
     )
     soil.add_argument(
         "--threshold",
@@ -260,15 +263,75 @@ def _variables(text: str | None) -> list[str] | None:
     return names
 
 
+#: MapRequest fields -> the options that set them (messages name what the user typed).
+_OPTION_OF = {
+    "gmm": "--gmm",
+    "tectonic": "--tectonic",
+    "rupture": "--rupture",
+    "strike": "--strike",
+    "dip": "--dip",
+    "rake": "--rake",
+    "length_km": "--length-km",
+    "prune": "--no-prune",
+    "water_table_depth_sd": "--water-table-depth-sd",
+    "layer_depth_sd": "--layer-depth-sd",
+    "nodes": "--nodes",
+    "p_cut": "--p-cut",
+    "template": "--template",
+    "bbox": "--bbox",
+    "res": "--res",
+    "chunks": "--chunks",
+    "frequency_law": "--frequency-law",
+}
+
+
+def _option_names(message: str) -> str:
+    """A MapRequest message whose head names fields ("a, b: ...") with the options' names."""
+    head, sep, tail = message.partition(": ")
+    words = head.replace(" and ", ", ").split(", ")
+    if not sep or not all(w in _OPTION_OF for w in words):
+        return message
+    text = f"{', '.join(_OPTION_OF[w] for w in words)}{sep}{tail}"
+    for field, option in _OPTION_OF.items():  # the fields named in the explanation, too
+        if "_" in field:
+            text = text.replace(field, option)
+    return text
+
+
+def _check_options(args, shaking: str) -> None:
+    """Options of ``seisliq map`` that contradict each other or the route: one line naming
+    them (the routes' own options are checked by MapRequest)."""
+    if args.plot is not None and args.no_plot:
+        raise ValueError(f"--plot {args.plot} and --no-plot: give one")
+    if args.scheduler is not None and shaking == "shakemap":
+        raise ValueError(
+            "--scheduler: the shakemap route maps a ShakeMap grid in memory; a dask scheduler "
+            "computes the chunks of the gmm and paper routes"
+        )
+    if args.vs30 is not None and shaking != "gmm" and args.sinking_duration != "model":
+        raise ValueError(
+            f"--vs30: the site term of the gmm route (and of --sinking-duration model); the "
+            f"{shaking} route does not use it"
+        )
+
+
 def request_from_args(args):
     """The :class:`~seisliq.maps.request.MapRequest` of the command line's options."""
-    from seisliq.events import Event
-    from seisliq.maps.request import MapRequest
-
     sources = [a for a in (args.event, args.shakemap, args.scenario) if a is not None]
     if len(sources) > 1:
         raise ValueError("give one of --event, --shakemap, --scenario")
     shaking = args.shaking or ("shakemap" if args.shakemap is not None else "gmm")
+    _check_options(args, shaking)
+    try:
+        return _request(args, shaking)
+    except ValueError as exc:
+        raise ValueError(_option_names(str(exc))) from None
+
+
+def _request(args, shaking: str):
+    from seisliq.events import Event
+    from seisliq.maps.request import MapRequest
+
     overrides = {
         k: v
         for k, v in (

@@ -12,15 +12,42 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geo import EARTH_RADIUS_KM
 
-__all__ = ["Grid", "bilinear"]
+__all__ = ["Grid", "bilinear", "check_lon_range"]
 
 #: Relative slack [-] allowed when a bbox span is compared with a whole number of cells.
 _SPAN_RTOL = 1e-9
 
 
 def _check_lat(name: str, lat: NDArray[np.float64]) -> None:
-    if np.any(np.abs(lat) > 90):
-        raise ValueError(f"{name} out of domain: allowed -90 <= lat <= 90 degrees")
+    if not np.all(np.abs(lat) <= 90):
+        raise ValueError(
+            f"{name} out of domain: allowed finite and -90 <= lat <= 90 degrees, got "
+            f"{np.nanmin(lat) if np.isfinite(lat).any() else lat[0]:g}.."
+            f"{np.nanmax(lat) if np.isfinite(lat).any() else lat[-1]:g}"
+        )
+
+
+def check_lon_range(name: str, west: float, east: float) -> None:
+    """Longitudes of a box or a grid's input: -180 <= west < east <= 360 (as events and
+    bboxes), spanning at most 360 degrees (a box around the globe would count cells twice)."""
+    if not (np.isfinite(west) and np.isfinite(east) and -180 <= west <= east <= 360):
+        raise ValueError(
+            f"{name} longitudes out of domain: allowed finite and -180 <= lon <= 360 degrees, "
+            f"got {west:g}..{east:g}"
+        )
+    if east - west > 360:
+        raise ValueError(
+            f"{name} spans {east - west:g} degrees of longitude: allowed <= 360 (a grid around "
+            "the globe would count cells twice)"
+        )
+
+
+def _centres(low: float, high: float, n: int, res: float) -> NDArray[np.float64]:
+    """``n`` cell centres ``res`` apart inside [low, high]: from ``low`` when the span is ``n``
+    cells (to :data:`_SPAN_RTOL`), else centred on the span."""
+    excess = n * res - (high - low)
+    start = low if excess <= _SPAN_RTOL * n * res else low - 0.5 * excess
+    return start + (np.arange(n) + 0.5) * res
 
 
 @dataclass(frozen=True)
@@ -45,12 +72,16 @@ class Grid:
                 raise ValueError(f"{name} must be strictly increasing")
             object.__setattr__(self, name, v)
         _check_lat("lat", self.lat)
+        if not np.all(np.isfinite(self.lon)):
+            raise ValueError("lon out of domain: allowed finite degrees")
 
     @classmethod
     def from_bbox(cls, west: float, south: float, east: float, north: float, res: float) -> Grid:
-        """Cells of ``res`` degrees tiling the box [west, east] × [south, north] from its
-        south-west corner; a span that is not a whole number of cells is extended to the next
-        cell (the grid then ends at most ``res`` beyond east/north).
+        """Cells of ``res`` degrees tiling the box [west, east] × [south, north]; every cell
+        centre lies inside the box. A span that is a whole number of cells is tiled from the
+        south-west corner; any other span gets the next whole number of cells, centred on the
+        box (the grid's edges pass the box's by less than ``res``/2 on each side, so the
+        centres stay inside it; a ``res`` wider than the box gives one cell at its centre).
 
         Parameters
         ----------
@@ -61,14 +92,15 @@ class Grid:
             raise ValueError(f"res out of domain: allowed > 0 degrees, got {res}")
         if not (np.isfinite(west) and np.isfinite(east) and west < east):
             raise ValueError(f"bbox out of domain: allowed west < east, got {west}, {east}")
+        check_lon_range("bbox", west, east)
         if not (-90 <= south < north <= 90):
             raise ValueError(
                 f"bbox out of domain: allowed -90 <= south < north <= 90, got {south}, {north}"
             )
         nx = max(1, int(np.ceil((east - west) / res * (1 - _SPAN_RTOL))))
         ny = max(1, int(np.ceil((north - south) / res * (1 - _SPAN_RTOL))))
-        lon = west + (np.arange(nx) + 0.5) * res
-        lat = south + (np.arange(ny) + 0.5) * res
+        lon = _centres(west, east, nx, res)
+        lat = _centres(south, north, ny, res)
         if lat[-1] > 90:
             raise ValueError("bbox out of domain: the last cell row would pass the pole")
         return cls(lon, lat)

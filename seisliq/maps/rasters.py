@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .geo import Grid, bilinear
+from .geo import Grid, bilinear, check_lon_range
 from .soil import SOIL_FIELDS, SoilFields
 
 __all__ = ["field_on_grid", "grid_from_file", "read_field", "read_geotiff", "soil_from_netcdf"]
@@ -182,7 +182,16 @@ def grid_from_file(path: str | os.PathLike) -> Grid:
     with xr.open_dataset(path) as ds:
         lon = np.sort(np.asarray(ds[_coord(ds, _LON_NAMES)].values, dtype=np.float64))
         lat = np.sort(np.asarray(ds[_coord(ds, _LAT_NAMES)].values, dtype=np.float64))
-    return Grid(lon, lat)
+    if lon.size == 0 or lat.size == 0:
+        raise ValueError(f"template {path}: no lon/lat coordinate values")
+    try:
+        check_lon_range(f"template {path}", float(lon[0]), float(lon[-1]))
+        return Grid(lon, lat)
+    except ValueError as exc:
+        text = str(exc)
+        raise ValueError(
+            text if text.startswith("template") else f"template {path}: {text}"
+        ) from None
 
 
 def _same_axis(a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
@@ -202,6 +211,11 @@ def field_on_grid(
 
     ``field`` is a path (see :func:`read_field`) or a (lon, lat, values) tuple. ``argument``
     names the input in error messages (e.g. ``"vs30"``: a projected raster given as Vs30).
+
+    A raster with no value on any cell of ``grid`` (it does not overlap the grid, or is
+    no-data wherever it does) is refused: ValueError naming the input and both extents. Where
+    it covers only part of the grid the other cells are NaN (a map flags them
+    ``outside_raster``).
     """
     try:
         lon, lat, values = read_field(field, variable) if not isinstance(field, tuple) else field
@@ -210,8 +224,22 @@ def field_on_grid(
             raise
         raise ValueError(f"{argument}: {exc}") from None
     if _same_axis(lon, grid.lon) and _same_axis(lat, grid.lat):
-        return np.array(values, dtype=np.float64)
-    return bilinear(lon, lat, values, grid.lon, grid.lat)
+        out = np.array(values, dtype=np.float64)
+    else:
+        out = bilinear(lon, lat, values, grid.lon, grid.lat)
+    if not np.isfinite(out).any():
+        name = argument or "raster"
+        where = "" if isinstance(field, tuple) else f" {field}"
+        if variable is not None:
+            where += f" ({variable})"
+        lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
+        raise ValueError(
+            f"{name}:{where} has no value on any of the grid's {grid.size} cells (raster lon "
+            f"{lon.min():g}..{lon.max():g}, lat {lat.min():g}..{lat.max():g}; grid lon "
+            f"{grid.lon[0]:g}..{grid.lon[-1]:g}, lat {grid.lat[0]:g}..{grid.lat[-1]:g}): "
+            "no map from nothing"
+        )
+    return out
 
 
 def soil_from_netcdf(path: str | os.PathLike, base: SoilFields, grid: Grid) -> SoilFields:

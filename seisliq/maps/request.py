@@ -56,7 +56,7 @@ class MapRequest:
     water_table_depth: float | str | os.PathLike | None = None
     vs30: float | str | os.PathLike | None = None
     gmm: str | None = None
-    tectonic: str = "active"
+    tectonic: str | None = None
     rupture: str | os.PathLike | None = None
     strike: float | None = None
     dip: float | None = None
@@ -66,7 +66,7 @@ class MapRequest:
     water_table_depth_sd: float = 0.0
     layer_depth_sd: float = 0.0
     nodes: int | None = None
-    p_cut: float = 0.5
+    p_cut: float | None = None
     threshold: str = "paper"
     frequency_law: str = "paper"
     land_mask: bool = True
@@ -90,6 +90,72 @@ class MapRequest:
                 "frequency_law: only the paper's route (shaking 'paper') uses a frequency law; "
                 f"the {self.shaking} route's shaking comes with its own"
             )
+        self._check_contradictions()
+
+    def _check_contradictions(self) -> None:
+        """Options that another option makes meaningless are refused, one line naming both
+        (an option silently ignored would pass for a map made with it)."""
+        gmm_only = {
+            "gmm": self.gmm,
+            "tectonic": self.tectonic,
+            "rupture": self.rupture,
+            "strike": self.strike,
+            "dip": self.dip,
+            "rake": self.rake,
+            "length_km": self.length_km,
+        }
+        given = [k for k, v in gmm_only.items() if v is not None]
+        if given and self.shaking != "gmm":
+            raise ValueError(
+                f"{', '.join(given)}: options of the ground-motion-model route (shaking 'gmm'); "
+                f"the {self.shaking} route does not use them"
+            )
+        if self.rupture is not None:
+            planar = [k for k in ("strike", "dip", "length_km") if gmm_only[k] is not None]
+            if planar:
+                raise ValueError(
+                    f"{', '.join(planar)}: the planar rupture's geometry; the rupture file "
+                    f"{self.rupture} gives the geometry (only rake is used with it)"
+                )
+        if not self.prune and self.shaking != "paper":
+            raise ValueError(
+                f"prune: only the paper's route prunes cells beyond its reach; the "
+                f"{self.shaking} route computes every cell"
+            )
+        if self.shaking == "paper":
+            unused = [
+                k
+                for k, v in (
+                    ("water_table_depth_sd", self.water_table_depth_sd),
+                    ("layer_depth_sd", self.layer_depth_sd),
+                )
+                if v
+            ]
+            unused += [k for k in ("nodes", "p_cut") if getattr(self, k) is not None]
+            if unused:
+                raise ValueError(
+                    f"{', '.join(unused)}: the paper route's p_liquefaction has the scatter of "
+                    "eqs 5-7 and mu only, and its liquefiable is eq 8's margin; these options "
+                    "are the gmm and shakemap routes'"
+                )
+        if self.nodes is not None and not (self.water_table_depth_sd or self.layer_depth_sd):
+            raise ValueError(
+                "nodes: quadrature nodes integrate an uncertain depth; give "
+                "water_table_depth_sd or layer_depth_sd > 0 with them"
+            )
+        sources = [k for k in ("grid", "template", "bbox") if getattr(self, k) is not None]
+        if len(sources) > 1:
+            raise ValueError(f"{' and '.join(sources)}: give one source of the map's grid")
+        if self.res is not None and (self.grid is not None or self.template is not None):
+            raise ValueError(
+                f"res: the {'template' if self.template is not None else 'grid'} gives the "
+                "cells; res goes with bbox or the automatic extent"
+            )
+        if self.chunks is not None and self.shaking == "shakemap":
+            raise ValueError(
+                "chunks: the shakemap route maps a ShakeMap grid, which fits in memory; "
+                "chunked, streamed maps are the gmm and paper routes'"
+            )
 
 
 def _uncertainty(req: MapRequest):
@@ -104,10 +170,20 @@ def _uncertainty(req: MapRequest):
     )
 
 
+#: Tectonic setting of the gmm route when none is given.
+DEFAULT_TECTONIC = "active"
+
+
+def _p_cut(req: MapRequest) -> float:
+    from .probabilistic import DEFAULT_P_CUT
+
+    return DEFAULT_P_CUT if req.p_cut is None else req.p_cut
+
+
 def _gmm_kwargs(req: MapRequest) -> dict:
     return {
         "gmm": req.gmm,
-        "tectonic": req.tectonic,
+        "tectonic": DEFAULT_TECTONIC if req.tectonic is None else req.tectonic,
         "rupture": req.rupture,
         "strike": req.strike,
         "dip": req.dip,
@@ -145,8 +221,9 @@ def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -
     return float(reach.max()) if reach.size else float("nan")
 
 
-def _grid_and_soil(req: MapRequest) -> tuple[Event | None, Grid, SoilFields, dict, list[str]]:
-    """The event, grid and soil of a request, and the output names of a scenario file."""
+def _grid_and_soil(req: MapRequest, budget: int | None = None):
+    """(event, grid, soil, output names of a scenario file, notes, the ShakeMap read (or
+    None), and the cells each raster input leaves without a value: name -> bool mask)."""
     from .default import default_scenario, load_scenario
     from .rasters import field_on_grid, grid_from_file, soil_from_netcdf
     from .scenario import reach_km
@@ -154,13 +231,15 @@ def _grid_and_soil(req: MapRequest) -> tuple[Event | None, Grid, SoilFields, dic
 
     notes: list[str] = []
     names: dict = {}
+    missing: dict[str, np.ndarray] = {}
     grid = None
+    sm = None
     event = req.event
     soil = req.soil
     if req.shaking == "shakemap":
         from .readers.shakemap_grid import read_shakemap
 
-        sm = read_shakemap(req.shakemap, fields=("PGA", "PGV", "STDPGA"))
+        sm = read_shakemap(req.shakemap, fields=("PGA", "PGV", "STDPGA"), memory=budget)
         event = sm.to_event()
         grid = sm.grid
         soil = soil if soil is not None else "sand"
@@ -201,16 +280,41 @@ def _grid_and_soil(req: MapRequest) -> tuple[Event | None, Grid, SoilFields, dic
         grid = Grid.from_bbox(w, s, e, n, res)
     if req.soil_file is not None:
         soil = soil_from_netcdf(req.soil_file, soil, grid)
+        for name in soil.varying():
+            values = np.asarray(getattr(soil, name))
+            if np.isnan(values).any():
+                missing[f"soil_file {name}"] = np.isnan(values)
     water = req.water_table_depth
     if isinstance(water, str | os.PathLike):
-        soil = soil.replace(
-            water_table_depth=field_on_grid(water, grid, argument="water_table_depth")
-        )
+        values = field_on_grid(water, grid, argument="water_table_depth")
+        soil = soil.replace(water_table_depth=values)
+        if np.isnan(values).any():
+            missing["water_table_depth"] = np.isnan(values)
     elif water is not None:
         soil = soil.replace(water_table_depth=float(water))
     if req.threshold != soil.threshold:
         soil = soil.replace(threshold=req.threshold)
-    return event, grid, soil, names, notes
+    return event, grid, soil, names, notes, sm, missing
+
+
+def _flag_uncovered(ds, missing: dict):
+    """``domain_flag`` = ``outside_raster`` on the cells a raster input left without a value
+    (flagged by the chain as soil out of domain, or, for Vs30, beyond the model's distance);
+    the dataset says which rasters and how many cells."""
+    from .cf import FLAG, reflag_uncovered
+
+    if not missing:
+        return ds
+    among = (FLAG["soil_out_of_domain"], FLAG["beyond_gmm_distance"])
+    flag = ds["domain_flag"]
+    for mask in missing.values():
+        flag = flag.copy(data=reflag_uncovered(flag.data, mask, among=among))
+    ds["domain_flag"] = flag
+    ds.attrs["outside_raster"] = "; ".join(
+        f"{name}: no value at {int(mask.sum())} of {mask.size} cells"
+        for name, mask in missing.items()
+    )
+    return ds
 
 
 def build_map(req: MapRequest, budget: int | None = None):
@@ -222,19 +326,15 @@ def build_map(req: MapRequest, budget: int | None = None):
         from .scenario import check_map_event
 
         check_map_event(req.event)
-    event, grid, soil, names, notes = _grid_and_soil(req)
-    budget = budget if budget is not None else (req.memory or default_budget())
+    if budget is None:
+        budget = req.memory if req.memory is not None else default_budget()
+    event, grid, soil, names, notes, sm, missing = _grid_and_soil(req, budget)
     chunks = req.chunks
     # variables the map allocates: the paper route's selection (+ p and land), else all 16
     n_vars = len(req.variables) + 3 if req.shaking == "paper" and req.variables is not None else 16
     if chunks is None:
         check_in_memory(grid.size, budget, n_vars)
     else:
-        if req.shaking == "shakemap":
-            raise ValueError(
-                "--chunks: the shakemap route maps a ShakeMap grid, which fits in memory; "
-                "chunked, streamed maps are the gmm and paper routes'"
-            )
         chunks, why = choose_chunks(
             grid.shape,
             budget,
@@ -250,6 +350,8 @@ def build_map(req: MapRequest, budget: int | None = None):
         vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
         if isinstance(vs30, str | os.PathLike):
             vs30 = field_on_grid(vs30, grid, argument="vs30")
+            if np.isnan(vs30).any():
+                missing["vs30"] = np.isnan(vs30)
         ds = gmm_map(
             event,
             grid,
@@ -257,7 +359,7 @@ def build_map(req: MapRequest, budget: int | None = None):
             vs30=vs30,
             uncertainty=_uncertainty(req),
             land_mask=req.land_mask,
-            p_cut=req.p_cut,
+            p_cut=_p_cut(req),
             chunks=chunks,
             **_gmm_kwargs(req),
         )
@@ -265,13 +367,14 @@ def build_map(req: MapRequest, budget: int | None = None):
         from .shakemap import shakemap_map
 
         ds = shakemap_map(
-            req.shakemap,
+            sm,
             soil,
             grid=grid,
             uncertainty=req.uncertainty,
             soil_uncertainty=_uncertainty(req),
             land_mask=req.land_mask,
-            p_cut=req.p_cut,
+            p_cut=_p_cut(req),
+            memory=budget,
         )
     else:
         from .scenario import scenario_map
@@ -288,6 +391,7 @@ def build_map(req: MapRequest, budget: int | None = None):
             land_mask=req.land_mask,
             frequency_law=req.frequency_law,
         )
+    ds = _flag_uncovered(ds, missing)
     if req.variables is not None and req.shaking != "paper":
         ds = _select(ds, req.variables)
     return ds, names, notes
