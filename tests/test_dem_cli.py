@@ -72,7 +72,10 @@ def test_run_writes_netcdf_and_summary_and_reuses_the_state(tiny, tmp_path, caps
         "particle_steps_per_s",
     ):
         assert key in summary
-    assert summary["regime"] in ("rigid", "HL", "GEL")
+    # half a period at 10 Hz: too short for a regime (issue 22), and the summary says why
+    assert summary["regime"] == "undefined"
+    assert "a run of 0.05 s, less than one shaking period (0.1 s)" in summary["regime_reason"]
+    assert "(a run of 0.05 s, less than one shaking period" in capsys.readouterr().err
     # 0.05 s in steps of dt: output every round(0.005/dt) steps, 10 samples
     assert summary["steps"] == 10 * round(0.005 / summary["dt"])
     with xr.open_dataset(nc) as ds:

@@ -108,6 +108,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.summary:
         write_json(summary, args.summary)
     fluid = ""
+    why = f" ({summary['regime_reason']})" if summary.get("regime_reason") else ""
     if "fluid_grain_ratio" in summary:
         fluid = (
             f", water/grain velocity ratio = {summary['fluid_grain_ratio']:.3g} "
@@ -115,7 +116,7 @@ def _run(args: argparse.Namespace) -> int:
         )
     _log(
         f"{scene.name}: Γ = {scene.shaking.gamma:g}, f = {scene.shaking.frequency:g} Hz: "
-        f"Σ2_final = {summary['sigma2_final']}, regime = {summary['regime']}{fluid}, "
+        f"Σ2_final = {summary['sigma2_final']}, regime = {summary['regime']}{why}{fluid}, "
         f"{summary['particle_steps_per_s']:.3g} particle-steps/s"
     )
     return 0

@@ -46,6 +46,7 @@ from .observables import (
     predicted_gamma_l,
     weight_ratio,
 )
+from .prepare import check_memory
 from .probes import BedSlip, EarlyStop, EarlyStopProbe, Probe, ProgressBar, Snapshots
 from .scene import Scene, check_steps_per_period
 
@@ -58,6 +59,7 @@ __all__ = [
     "classify",
     "fluid_grain_ratio",
     "observe",
+    "regime_reason",
     "run",
     "shake",
     "summarize",
@@ -143,6 +145,7 @@ def _start(scene: Scene, engine: Engine) -> Run:
         engine.set_dt_fraction(nu.shake_dt_fraction)
     engine.set_physics(a0=sh.gamma * scene.gravity, omega=2 * np.pi * sh.frequency, ramp=sh.ramp)
     check_steps_per_period(sh.frequency, engine.dt)
+    check_memory(scene, copies=1)  # the series and snapshots, before they are allocated
     k = max(1, round(nu.output_interval / engine.dt))
     n_out = round(sh.duration / (k * engine.dt))  # the run lasts duration to within dt·k/2
     names = SERIES + (FLUID_SERIES if engine.fluid is not None else ())
@@ -247,8 +250,14 @@ def classify(
     g: float,
     well_posed: bool,
     final_window: int = 0,
+    period: float = 0.0,
 ) -> tuple[float, float, str]:
     """Σ2_final [-], the std of the relative acceleration [m s-2] and the regime (section 6).
+
+    The regime needs a run of at least one shaking period (the std of the relative
+    acceleration and Σ2 of less than a cycle say nothing of the cycle): a shorter run is
+    "undefined", not "rigid" (:func:`regime_reason` says why). Such a run is not refused: its
+    series are still worth having.
 
     Parameters
     ----------
@@ -258,6 +267,7 @@ def classify(
     g : float            gravity [m s-2]
     well_posed : bool    Σ2 is meaningful (see the module docstring); else "undefined"
     final_window : int   samples of Σ2_final (a run stopped early); 0: the last 10 % of t
+    period : float       the shaking period 1/f [s]; 0: not checked
     """
     if final_window:
         end = np.arange(t.size) > t.size - 1 - final_window
@@ -269,11 +279,38 @@ def classify(
     ax = accel_rel_x[after]
     ax = ax[np.isfinite(ax)]
     std = float(np.std(ax)) if ax.size > 1 else float("nan")
-    if well_posed and math.isfinite(s2f) and math.isfinite(std):
-        regime = REGIME_NAMES.get(theory.classify_run(s2f, std, g=g), "undefined")
-    else:
+    if regime_reason(t, period=period, well_posed=well_posed, s2f=s2f, std=std):
         regime = "undefined"
+    else:
+        regime = REGIME_NAMES.get(theory.classify_run(s2f, std, g=g), "undefined")
     return s2f, std, regime
+
+
+def regime_reason(
+    t: NDArray, *, period: float, well_posed: bool, s2f: float, std: float
+) -> str | None:
+    """Why the regime of a run is "undefined" (None: it is defined; see :func:`classify`).
+
+    Parameters
+    ----------
+    t : array            sample times [s]
+    period : float       the shaking period [s] (0: not checked)
+    well_posed : bool    Σ2 is meaningful (see the module docstring)
+    s2f, std : float     Σ2_final and the std of the relative acceleration
+    """
+    t = np.asarray(t, dtype=float)
+    half = 0.5 * float(t[1] - t[0]) if t.size > 1 else 0.0  # n_out rounds the duration
+    observed = float(t[-1]) if t.size else 0.0
+    if period > 0 and observed + half < period:
+        return (
+            f"a run of {observed:.3g} s, less than one shaking period ({period:.3g} s): "
+            "lengthen shaking.duration"
+        )
+    if not well_posed:
+        return "the intruder starts at its isostatic depth (Σ2 is a ratio of noise)"
+    if not (math.isfinite(s2f) and math.isfinite(std)):
+        return "fewer than two samples after the ramp"
+    return None
 
 
 def fluid_grain_ratio(t: NDArray, u: NDArray, v: NDArray, ramp: float) -> float:
@@ -344,12 +381,21 @@ def shake(scene: Scene, engine: Engine, *, early_stop: EarlyStop | None = None) 
         g=scene.gravity,
         well_posed=b.well_posed,
         final_window=r.final_window,
+        period=1.0 / scene.shaking.frequency,
+    )
+    reason = regime_reason(
+        t,
+        period=1.0 / scene.shaking.frequency,
+        well_posed=b.well_posed,
+        s2f=s2f,
+        std=std,
     )
     return {
         "sigma2_final": s2f,
         "sigma1_final": float(series["sigma1"][-1]),
         "accel_std_g": std / scene.gravity,
         "regime": regime,
+        "regime_reason": reason,
         "t_end": float(t[-1]),
         "stopped_early": r.final_window > 0,
         "steps": int(engine.steps),
@@ -505,12 +551,21 @@ def summarize(ds, scene: Scene) -> dict[str, Any]:
             ramp=scene.shaking.ramp,
             g=scene.gravity,
             well_posed=well_posed,
+            period=1.0 / scene.shaking.frequency,
+        )
+        reason = regime_reason(
+            ds["time"].values,
+            period=1.0 / scene.shaking.frequency,
+            well_posed=well_posed,
+            s2f=s2f,
+            std=std,
         )
         out.update(
             sigma2_final=s2f,
             sigma1_final=float(ds["sigma1"].values[-1]),
             accel_std_g=std / scene.gravity,
             regime=regime,
+            regime_reason=reason,
             v_im_iso_fraction=float(ds.attrs["v_im_iso_fraction"]),
             immersed_fraction_0=float(ds["immersed_area"].values[0] / area),
             porosity=float(ds.attrs["porosity"]),

@@ -43,6 +43,7 @@ __all__ = [
     "load_state",
     "loose_lattice",
     "make_engine",
+    "memory_breakdown",
     "memory_estimate",
     "prepare",
     "read_state",
@@ -370,12 +371,61 @@ def memory_budget() -> float:
     return gib * 2**30
 
 
-def memory_estimate(scene: Scene, copies: int = 2) -> int:
-    """Bytes a preparation (or run) of ``scene`` needs: ``copies`` engines (two while the
-    intruder is added to the settled bed; one per worker of a sweep) and the snapshots.
+#: float64 series the sampling loop and the run's dataset hold per sample (the sampled series,
+#: their derived Σ1, Σ2, areas and accelerations, the dataset's copies): an upper bound (28
+#: measured with tracemalloc on a run of the tiny scene)
+SERIES_WORDS_PER_SAMPLE = 48
+#: the layered water's per-layer float64 arrays (the layers' state and the shear pass's two)
+FLUID_WORDS_PER_LAYER = 10
 
-    From the arrays the engine allocates (:func:`seisliq.dem.engine.engine_bytes`) for
-    :func:`grain_count` grains in the cells of the box (as high as the deposition lattice).
+
+def _shake_dt(scene: Scene) -> float:
+    """The time step of the shaking [s] (as :func:`seisliq.dem.scene._check_run` sizes it)."""
+    gr, nu = scene.grains, scene.numerics
+    lightest = gr.density * math.pi * (gr.diameter * (1 - gr.polydispersity) / 2) ** 2
+    fraction = nu.shake_dt_fraction or nu.dt_fraction
+    return fraction * math.pi * math.sqrt(lightest * scene.thickness / 2 / gr.stiffness)
+
+
+def run_samples(scene: Scene) -> int:
+    """Samples of a shaking run (t = 0 included), as :func:`seisliq.dem.observe.observe` takes
+    them: every ``numerics.output_interval`` (at least one time step) for ``shaking.duration``."""
+    dt = _shake_dt(scene)
+    k = max(1, round(scene.numerics.output_interval / dt))
+    return round(min(scene.shaking.duration / (k * dt), 2**62)) + 1
+
+
+def fluid_bytes(scene: Scene, n_bodies: int) -> int:
+    """Bytes of the layered water (``water.drag = "darcy"``; 0 otherwise): two
+    :class:`~seisliq.dem.kernels.fluid.Fluid` at once while it is built (each: the layers up
+    to the water level, and per body the layer overlaps of its span of layers)."""
+    w, g = scene.water, scene.grains
+    if w.drag == "none":
+        return 0
+    layer = w.layer_thickness or 2.0 * g.diameter
+    level = water_level(scene, _estimated_surface(scene, grain_count(scene)))
+    rmax = g.diameter * (1 + g.polydispersity) / 2
+    if scene.intruder is not None:
+        rmax = max(rmax, scene.intruder.diameter / 2)
+    n_layers = max(1, math.ceil(min(level / layer, 2**62)))
+    span = int(min(2.0 * rmax / layer, 2**62)) + 2
+    one = 8 * (FLUID_WORDS_PER_LAYER * n_layers + n_bodies * (1 + 2 * span) + 11)
+    return 2 * one
+
+
+def memory_breakdown(scene: Scene, copies: int = 2) -> dict[str, int]:
+    """Bytes a preparation (or run) of ``scene`` needs, by the scene key that sizes them.
+
+    * the grains (``grains.count``, or ``grains.fill_height`` with ``box.width``): ``copies``
+      engines (two while the intruder is added to the settled bed; one per worker of a
+      sweep), from the arrays the engine allocates (:func:`seisliq.dem.engine.engine_bytes`)
+      for :func:`grain_count` grains in the cells of the box (as high as the deposition
+      lattice);
+    * ``water.layer_thickness``: the layered water (:func:`fluid_bytes`);
+    * ``numerics.snapshots``: positions and velocities of every body at each snapshot (at
+      most one per sample);
+    * ``shaking.duration``: the series of the run (:func:`run_samples` ×
+      :data:`SERIES_WORDS_PER_SAMPLE` float64).
     """
     g, nu = scene.grains, scene.numerics
     n = grain_count(scene)
@@ -391,19 +441,52 @@ def memory_estimate(scene: Scene, copies: int = 2) -> int:
         radii = np.array([g.diameter * (1 - g.polydispersity), scene.intruder.diameter]) / 2
         icap = intruder_capacity(radii, 1)
     engine = engine_bytes(n_bodies, n, n_cells, nu.threads, icap)
-    snapshots = nu.snapshots * n_bodies * 4 * 8
-    return copies * engine + snapshots
+    samples = run_samples(scene)
+    snapshots = min(nu.snapshots, samples) * n_bodies * 4 * 8
+    return {
+        _grains_key(scene): copies * engine,
+        "water.layer_thickness": fluid_bytes(scene, n_bodies),
+        "numerics.snapshots": snapshots,
+        "shaking.duration": samples * SERIES_WORDS_PER_SAMPLE * 8,
+    }
+
+
+def memory_estimate(scene: Scene, copies: int = 2) -> int:
+    """Bytes a preparation (or run) of ``scene`` needs: the sum of :func:`memory_breakdown`."""
+    return sum(memory_breakdown(scene, copies).values())
+
+
+def _grains_key(scene: Scene) -> str:
+    return "grains.count" if scene.grains.count else "grains.fill_height (with box.width)"
 
 
 def check_memory(scene: Scene, copies: int = 2) -> None:
     """Refuse, before any allocation, a scene whose preparation or run would need more memory
-    than :func:`memory_budget` (a ValueError naming the grain count and the estimate)."""
-    need, budget = memory_estimate(scene, copies), memory_budget()
-    if need > budget:
+    than :func:`memory_budget`: a ValueError naming the scene key whose arrays take the most
+    (:func:`memory_breakdown`), the estimate and its parts."""
+    from ..maps.budget import format_bytes
+
+    parts, budget = memory_breakdown(scene, copies), memory_budget()
+    need = sum(parts.values())
+    if need <= budget:
+        return
+    key = max(parts, key=parts.get)
+    if key == _grains_key(scene):
         n = grain_count(scene)
-        key = "grains.count" if scene.grains.count else "grains.fill_height (with box.width)"
-        raise ValueError(
-            f"{key}: {n:,} grains need {need / 2**30:.3g} GiB (estimate, {need / n:.0f} B per "
-            f"grain × {copies} engines and the snapshots); allowed {budget / 2**30:.3g} GiB "
-            "(SEISLIQ_DEM_MEMORY_GIB)"
+        what = f"{n:,} grains need"
+    elif key == "water.layer_thickness":
+        w = scene.water
+        layer = w.layer_thickness or 2.0 * scene.grains.diameter
+        what = f"water layers {layer:.3g} m thick need"
+    elif key == "numerics.snapshots":
+        what = f"{min(scene.numerics.snapshots, run_samples(scene)):,} snapshots need"
+    else:
+        what = (
+            f"{run_samples(scene):,} samples (numerics.output_interval = "
+            f"{scene.numerics.output_interval:g} s) need"
         )
+    detail = ", ".join(f"{k.split(' ')[0]} {format_bytes(v)}" for k, v in parts.items() if v)
+    raise ValueError(
+        f"{key}: {what} {need / 2**30:.3g} GiB (estimate: {detail}; {copies} engines); "
+        f"allowed {budget / 2**30:.3g} GiB (SEISLIQ_DEM_MEMORY_GIB)"
+    )

@@ -50,22 +50,27 @@ class Probe(Protocol):
 
 
 class Snapshots:
-    """Positions and velocities of every body at ``count`` samples spread over the run."""
+    """Positions and velocities of every body at ``count`` samples spread over the run (at
+    most one per sample: a count of more than the run's samples takes every sample)."""
 
     def __init__(self, count: int) -> None:
         self.count = int(count)
 
     def start(self, run: Run) -> None:
         n_out = run.n_out
-        idx = np.linspace(0, n_out, self.count).round().astype(int) if self.count else []
-        self.indices = sorted(set(idx))
+        if self.count >= n_out + 1:  # what the rounded linspace gives, without its size
+            self.indices = list(range(n_out + 1))
+        else:
+            idx = np.linspace(0, n_out, self.count).round().astype(int) if self.count else []
+            self.indices = sorted(set(idx))
+        self._slot = {i: j for j, i in enumerate(self.indices)}
         shape = (len(self.indices), run.engine.n_bodies, 2)
         self.position = np.full(shape, np.nan)
         self.velocity = np.full(shape, np.nan)
 
     def sample(self, run: Run, i: int) -> bool:
-        if i in self.indices:
-            j = self.indices.index(i)
+        j = self._slot.get(i)
+        if j is not None:
             self.position[j] = run.engine.position
             self.velocity[j] = run.engine.velocity
         return False

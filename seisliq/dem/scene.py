@@ -16,9 +16,12 @@ Conventions (see ``docs/dem.md``):
   read for one more release with a ``DeprecationWarning`` naming the new key.
 
 A scene must describe a meaningful run: the ramp no longer than the shaking, the shaking at
-least one output interval long, and a shaking period of at least
+least one output interval long, a shaking period of at least
 :data:`MIN_STEPS_PER_PERIOD` time steps (checked here with the shortest time step the grains
-allow, and again with the engine's own dt when the run starts).
+allow, and again with the engine's own dt when the run starts), and neither the shaking nor a
+settling (``numerics.settle_max_time``) longer than :data:`MAX_STEPS` time steps. Numbers are
+finite; densities at least 50 kg m-3. A scene shorter than one shaking period after its ramp
+is a valid run, but its regime is "undefined" (:func:`seisliq.dem.observe.classify`).
 """
 
 from __future__ import annotations
@@ -68,6 +71,9 @@ FLUID_KEYS = (
 
 #: a shaking period shorter than this many time steps is not resolved: the run is refused
 MIN_STEPS_PER_PERIOD = 20
+#: a shaking or a settling of more time steps than this is refused before it starts (days of
+#: computing even for the smallest scenes: the engine takes ~1e6 body-steps per second)
+MAX_STEPS = 10**10
 
 #: keys renamed in version 0.2 (old name -> new name), per table; the old names are read for
 #: one more release with a DeprecationWarning
@@ -242,6 +248,10 @@ def _nonneg(key: str, v: Any) -> None:
     _check(isinstance(v, int | float) and math.isfinite(v) and v >= 0, key, ">= 0", v)
 
 
+def _density(key: str, v: float, note: str = "") -> None:
+    _check(math.isfinite(v) and v >= 50, key, f"finite, >= 50 kg m-3{note}", v)
+
+
 def _renamed(table: str, values: dict[str, Any]) -> dict[str, Any]:
     """``values`` with the keys of version 0.1 renamed (DeprecationWarning naming the new key)."""
     renames = RENAMED_KEYS.get(table, {})
@@ -289,9 +299,14 @@ def _build(cls: type, table: str, values: dict[str, Any]) -> Any:
         if (table, name) == ("water", "permeability"):
             _check(
                 v == "kozeny-carman"
-                or (isinstance(v, int | float) and not isinstance(v, bool) and v > 0),
+                or (
+                    isinstance(v, int | float)
+                    and not isinstance(v, bool)
+                    and math.isfinite(v)
+                    and v > 0
+                ),
                 "water.permeability",
-                '"kozeny-carman" or a number > 0 [m2]',
+                '"kozeny-carman" or a finite number > 0 [m2]',
                 v,
             )
             out[name] = v if isinstance(v, str) else float(v)
@@ -345,7 +360,7 @@ def _validate(s: Scene) -> None:
     _positive("box.width", b.width)
     _positive("box.height", b.height)
     _positive("grains.diameter", gr.diameter)
-    _check(gr.density >= 50, "grains.density", ">= 50 kg m-3 (SI, not g cm-3)", gr.density)
+    _density("grains.density", gr.density, " (SI, not g cm-3)")
     _nonneg("grains.friction", gr.friction)
     _positive("grains.stiffness", gr.stiffness)
     _nonneg("grains.damping", gr.damping)
@@ -353,6 +368,12 @@ def _validate(s: Scene) -> None:
     _nonneg("grains.thickness", gr.thickness)
     _positive("grains.tangential_stiffness_ratio", gr.tangential_stiffness_ratio)
     _nonneg("grains.tangential_damping_ratio", gr.tangential_damping_ratio)
+    _check(
+        math.isfinite(gr.wall_friction),
+        "grains.wall_friction",
+        "a finite number (negative: grains.friction)",
+        gr.wall_friction,
+    )
     _check(gr.count >= 0, "grains.count", ">= 0", gr.count)
     _nonneg("grains.fill_height", gr.fill_height)
     _check(
@@ -370,7 +391,7 @@ def _validate(s: Scene) -> None:
     dmax = gr.diameter * (1 + gr.polydispersity)
     _check(b.width > 3 * dmax, "box.width", f"> 3 grain diameters ({3 * dmax:g} m)", b.width)
     _check(w.mode in WATER_MODES, "water.mode", " | ".join(WATER_MODES), w.mode)
-    _check(w.density >= 50, "water.density", ">= 50 kg m-3", w.density)
+    _density("water.density", w.density)
     _nonneg("water.water_table_depth", w.water_table_depth)
     _nonneg("water.above", w.above)
     table = w.mode == "table"
@@ -409,7 +430,7 @@ def _validate(s: Scene) -> None:
     _check_run(s)
     if it is not None:
         _positive("intruder.diameter", it.diameter)
-        _check(it.density >= 50, "intruder.density", ">= 50 kg m-3", it.density)
+        _density("intruder.density", it.density)
         _check(0 < it.x < 1, "intruder.x", "in (0, 1) (fraction of the box width)", it.x)
         _check(
             it.diameter < b.width / 2,
@@ -458,9 +479,29 @@ def _check_run(s: Scene) -> None:
     )
     gr = s.grains
     lightest = gr.density * math.pi * (gr.diameter * (1 - gr.polydispersity) / 2) ** 2
+    contact = math.pi * math.sqrt(lightest * s.thickness / 2 / gr.stiffness)
+    _check(
+        math.isfinite(contact) and contact > 0,
+        "grains.diameter",
+        "a contact time > 0 s with grains.density and grains.stiffness (it underflows to "
+        f"{contact!r} s)",
+        gr.diameter,
+    )
     fraction = nu.shake_dt_fraction or nu.dt_fraction
-    dt = fraction * math.pi * math.sqrt(lightest * s.thickness / 2 / gr.stiffness)
+    dt = fraction * contact
     check_steps_per_period(sh.frequency, dt)
+    for key, span, step, what in (
+        ("shaking.duration", sh.duration, dt, "the shaking"),
+        ("numerics.settle_max_time", nu.settle_max_time, nu.dt_fraction * contact, "a settling"),
+    ):
+        _check(
+            span / step <= MAX_STEPS,
+            key,
+            f"<= {MAX_STEPS * step:.3g} s: at most {MAX_STEPS:.0e} time steps of {what}'s dt = "
+            f"{step:.3g} s (numerics.dt_fraction, numerics.shake_dt_fraction and the grains' "
+            f"contact time set dt; {span / step:.3g} asked)",
+            span,
+        )
 
 
 def check_steps_per_period(frequency: float, dt: float) -> None:

@@ -210,6 +210,7 @@ def measure_sinking(scene: Scene, engine: Engine) -> SinkingRun:
         ramp=scene.shaking.ramp,
         g=scene.gravity,
         well_posed=b.well_posed,
+        period=1.0 / scene.shaking.frequency,
     )
     return SinkingRun(
         t=t,

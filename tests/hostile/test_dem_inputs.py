@@ -4,9 +4,12 @@ meaningful refused, every input error raised before the work it would waste."""
 from __future__ import annotations
 
 import importlib
+import math
+import re
 
 import numpy as np
 import pytest
+from hostile import run_cli
 
 from seisliq.cli import main
 from seisliq.dem import observe, sweep
@@ -244,11 +247,12 @@ def test_a_huge_scene_is_refused_before_allocation(monkeypatch, tmp_path):
     ):
         prepare.prepare(wide)
     monkeypatch.setenv("SEISLIQ_DEM_MEMORY_GIB", "1e-5")
+    lean = tiny_scene().replace(shaking={"duration": 0.05})  # the engines take the most
     with pytest.raises(ValueError, match=r"52 grains need .* allowed 1e-05 GiB"):
-        prepare.prepare(tiny_scene())
+        prepare.prepare(lean)
     monkeypatch.setattr(sweep.runner, "prepare_states", no_work)
     with pytest.raises(ValueError, match="52 grains need"):  # sweeps: before the states
-        sweep.run_sweep(tiny_scene(), [sweep.Point(0.1, 5.0, "dry")], tmp_path / "r.csv")
+        sweep.run_sweep(lean, [sweep.Point(0.1, 20.0, "dry")], tmp_path / "r.csv")
     monkeypatch.setenv("SEISLIQ_DEM_MEMORY_GIB", "lots")
     with pytest.raises(ValueError, match="SEISLIQ_DEM_MEMORY_GIB must be a number"):
         prepare.prepare(tiny_scene())
@@ -266,9 +270,290 @@ def test_the_memory_estimate_counts_the_engines_arrays():
     icap = engine.neighbours.pairs.intruder_partner.size
     expected = engine_bytes(engine.n_bodies, 52, engine.cells.head.size, 1, icap)
     assert sum(nbytes(c) for c in held) == expected
-    # the scene-level estimate: two engines (the bed, then the bed with its intruder), and
-    # the snapshots (positions and velocities of every body)
-    no_snapshots = tiny_scene().replace(numerics={"snapshots": 0})
-    assert prepare.memory_estimate(no_snapshots) == pytest.approx(2 * expected, rel=0.05)
-    snapshots = prepare.memory_estimate(tiny_scene()) - prepare.memory_estimate(no_snapshots)
-    assert snapshots == 11 * 53 * 4 * 8
+    # the scene-level estimate: two engines (the bed, then the bed with its intruder), the
+    # snapshots (positions and velocities of every body) and the series of the run
+    parts = prepare.memory_breakdown(tiny_scene())
+    assert parts["grains.fill_height (with box.width)"] == pytest.approx(2 * expected, rel=0.05)
+    assert parts["numerics.snapshots"] == 11 * 53 * 4 * 8
+    assert parts["water.layer_thickness"] == 0  # no layered water in a walled dry box
+    # 1 s every 10 ms: 101 samples of SERIES_WORDS_PER_SAMPLE float64
+    assert parts["shaking.duration"] == 101 * prepare.SERIES_WORDS_PER_SAMPLE * 8
+    assert prepare.memory_estimate(tiny_scene()) == sum(parts.values())
+
+
+# ------------------------------------------------------------------ issue 22: sizes from input
+PERIODIC = """
+name = "periodic"
+[box]
+width = 0.05
+height = 0.06
+periodic = true
+rough_base = true
+[grains]
+fill_height = 0.02
+diameter = 0.004
+density = 1050.0
+friction = 0.6
+stiffness = 2000.0
+damping = 0.3
+[intruder]
+diameter = 0.008
+density = 1030.0
+[water]
+mode = "immersed"
+above = 0.008
+drag = "darcy"
+pore_fraction = 0.4
+[shaking]
+gamma = 0.005
+frequency = 10.0
+duration = 0.1
+[numerics]
+output_interval = 0.005
+snapshots = 2
+"""
+
+
+def _periodic(**tables) -> dict:
+    import tomllib
+
+    d = tomllib.loads(PERIODIC)
+    for table, values in tables.items():
+        d[table].update(values)
+    return d
+
+
+@pytest.fixture
+def no_allocation(monkeypatch):
+    """Fails the test if the preparation gets as far as placing grains."""
+
+    def no_work(scene):
+        raise AssertionError("grains were allocated")
+
+    monkeypatch.setattr(prepare, "initial_grains", no_work)
+    monkeypatch.delenv("SEISLIQ_DEM_MEMORY_GIB", raising=False)
+
+
+@pytest.mark.parametrize("layer", [1e-9, 3e-9, 1e-12, 1e-300])
+def test_thin_water_layers_are_refused_before_allocation(no_allocation, layer):
+    """A layer of 1e-9 m ate 5.8 GB in 24 s: the layers (level / h) and each body's span of
+    layers (2 r / h, two arrays per body) are counted, refused with the estimate."""
+    scene = scene_from_dict(_periodic(water={"layer_thickness": layer}))
+    parts = prepare.memory_breakdown(scene)
+    span = int(min(2 * 0.004 / layer, 2**62)) + 2  # the intruder's radius sets the span
+    assert parts["water.layer_thickness"] >= 2 * 2 * 8 * 53 * span  # two fluids at once
+    with pytest.raises(ValueError, match=r"^water\.layer_thickness: ") as err:
+        prepare.prepare(scene)
+    msg = str(err.value)
+    assert "\n" not in msg
+    assert msg.startswith(f"water.layer_thickness: water layers {layer:.3g} m thick need ")
+    assert re.search(r"need [\d.e+]+ GiB \(estimate: grains\.fill_height [\d.]+ KiB, ", msg)
+    assert msg.endswith("allowed 4 GiB (SEISLIQ_DEM_MEMORY_GIB)")
+
+
+def test_thin_water_layers_through_the_cli_end_in_one_line(tmp_path, capsys, no_allocation):
+    path = tmp_path / "p.toml"
+    path.write_text(PERIODIC.replace('drag = "darcy"', 'drag = "darcy"\nlayer_thickness = 1e-9'))
+    rc, _, err = run_cli(_run_argv(path, "-o", str(tmp_path / "o.nc")), capsys)
+    assert rc == 2
+    assert "water.layer_thickness: water layers 1e-09 m thick need" in err
+    assert not (tmp_path / "o.nc").exists()
+
+
+@pytest.mark.parametrize("layer_d", [0.5, 1.0, 2.0, 4.0])
+def test_the_estimate_of_the_water_layers_bounds_what_is_allocated(layer_d):
+    """The layered water of a prepared periodic bed holds at most half the estimate (which
+    counts two fluids at once, the probe and the final one) and at least a third of it
+    (the water level of the estimate is the packing's 0.82, the bed's own differs a little)."""
+    scene = scene_from_dict(_periodic(water={"layer_thickness": layer_d * 0.004}))
+    engine = prepare.prepare(scene)
+    fl = engine.fluid
+    held = sum(getattr(fl, f).nbytes for f in fl._fields if isinstance(getattr(fl, f), np.ndarray))
+    estimate = prepare.fluid_bytes(scene, engine.n_bodies)
+    assert estimate / 3 < held <= estimate / 2 * 1.1
+
+
+@pytest.mark.parametrize(
+    ("numerics", "shaking", "key", "what"),
+    [
+        # 1e8 snapshots of a 60 000 s run: one per sample of 6e6 samples, 10 GiB
+        ({"snapshots": 100_000_000}, {"duration": 6e4}, "numerics.snapshots", "snapshots"),
+        ({"snapshots": 10**18}, {"duration": 3e4}, "numerics.snapshots", "snapshots"),
+        # every time step sampled for 60 000 s: the series take the most
+        (
+            {"snapshots": 0, "output_interval": 1e-9},
+            {"duration": 6e4},
+            "shaking.duration",
+            "samples",
+        ),
+        (
+            {"snapshots": 2, "output_interval": 1e-6},
+            {"duration": 5e4},
+            "shaking.duration",
+            "samples",
+        ),
+    ],
+)
+def test_snapshots_and_series_name_their_key(no_allocation, numerics, shaking, key, what):
+    """``numerics.snapshots = 1e8`` blamed grains.fill_height: the message names the key whose
+    arrays take the most, with the estimate."""
+    scene = tiny_scene().replace(numerics=numerics, shaking=shaking)
+    with pytest.raises(ValueError, match=rf"^{re.escape(key)}: ") as err:
+        prepare.prepare(scene)
+    msg = str(err.value)
+    assert msg.startswith(f"{key}: "), msg
+    assert re.search(rf"[\d,]+ {what}( \(numerics\.output_interval = [\d.e-]+ s\))? need", msg)
+    assert "GiB (estimate: " in msg
+    assert "allowed 4 GiB" in msg
+
+
+def test_more_snapshots_than_samples_take_every_sample():
+    """Snapshots are taken at samples: asking for 1e8 of a 21-sample run gives the 21 (the
+    estimate counts them, not 1e8), without allocating the 1e8 first."""
+    scene = tiny_scene().replace(numerics={"snapshots": 10**8}, shaking={"duration": 0.2})
+    assert prepare.memory_breakdown(scene)["numerics.snapshots"] == 21 * 53 * 4 * 8
+    ds = observe.run(scene, prepare.prepare(scene))
+    np.testing.assert_allclose(ds["snapshot_time"], ds["time"])
+    assert ds["body_x"].shape == (21, 53)
+
+
+def test_a_run_of_an_engine_not_prepared_checks_its_series(monkeypatch):
+    """``observe.run`` on an engine read from a state (not through ``prepare``) checks the
+    series and snapshots before it allocates them."""
+    scene = tiny_scene().replace(shaking={"duration": 0.05})
+    engine = prepare.prepare(scene)
+    monkeypatch.setenv("SEISLIQ_DEM_MEMORY_GIB", "1e-5")
+    with pytest.raises(ValueError, match=r"allowed 1e-05 GiB"):
+        observe.run(scene, engine)
+    assert engine.steps == 0
+
+
+# ------------------------------------------------------------------ issue 22: non-finite keys
+#: numeric keys of the water and numerics tables; 0 is allowed where it means "the default"
+WATER_NUMERICS = {
+    "water.density": (),
+    "water.viscosity": (),
+    "water.layer_thickness": (0,),
+    "water.coupling_interval": (),
+    "water.pore_fraction": (0,),
+    "water.permeability": (),
+    "water.above": (),
+    "numerics.dt_fraction": (),
+    "numerics.output_interval": (),
+    "numerics.snapshots": (0,),
+    "numerics.seed": (0,),
+    "numerics.settle_tolerance": (),
+    "numerics.settle_max_time": (),
+    "numerics.max_overlap": (),
+    "numerics.skin": (),
+    "numerics.threads": (),
+    "numerics.shake_dt_fraction": (0,),
+}
+
+
+@pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan, 0, -1, -1e-12])
+@pytest.mark.parametrize("key", sorted(WATER_NUMERICS))
+def test_non_finite_zero_and_negative_values_name_their_key(key, value):
+    table, name = key.split(".")
+    d = _periodic(**{table: {name: value}})
+    if value in WATER_NUMERICS[key]:
+        assert getattr(getattr(scene_from_dict(d), table), name) == value
+        return
+    with pytest.raises(ValueError, match=r"^scene key ") as err:
+        scene_from_dict(d)
+    msg = str(err.value)
+    assert msg.startswith(f"scene key {key} out of domain: allowed "), msg
+    assert "\n" not in msg
+
+
+@pytest.mark.parametrize("value", ["inf", "nan", "-inf", "0", "-6e-10", '"abc"'])
+def test_water_permeability_inf_ends_in_one_line(tmp_path, capsys, value):
+    """``water.permeability = inf`` was "internal error: ZeroDivisionError"."""
+    path = tmp_path / "p.toml"
+    path.write_text(PERIODIC.replace('drag = "darcy"', f'drag = "darcy"\npermeability = {value}'))
+    rc, _, err = run_cli(_run_argv(path, "-o", str(tmp_path / "o.nc")), capsys)
+    assert rc == 2
+    assert "water.permeability out of domain" in err
+    assert '"kozeny-carman" or a finite number > 0 [m2]' in err
+
+
+@pytest.mark.parametrize(
+    ("table", "values", "key"),
+    [
+        # the contact time underflows (it divided by zero)
+        ("grains", {"diameter": 1e-300}, "grains.diameter"),
+        ("grains", {"density": math.inf}, "grains.density"),
+        ("intruder", {"density": math.inf}, "intruder.density"),
+        ("grains", {"wall_friction": math.nan}, "grains.wall_friction"),
+        # 1e300 time steps of a settling, of a shaking
+        ("numerics", {"dt_fraction": 1e-300}, "shaking.duration"),
+        ("numerics", {"shake_dt_fraction": 1e-300}, "shaking.duration"),
+        ("numerics", {"settle_max_time": 1e300}, "numerics.settle_max_time"),
+        ("shaking", {"duration": 1e300}, "shaking.duration"),
+        ("shaking", {"duration": 1e6}, "shaking.duration"),
+    ],
+)
+def test_values_that_crashed_or_never_end_are_refused(table, values, key):
+    d = _periodic(**{table: values})
+    with pytest.raises(ValueError, match=rf"^scene key {re.escape(key)} out of domain"):
+        scene_from_dict(d)
+
+
+def test_a_run_of_too_many_time_steps_names_the_estimate():
+    with pytest.raises(ValueError, match=r"^scene key shaking\.duration ") as err:
+        tiny_scene().replace(shaking={"duration": 1e6})
+    msg = str(err.value)
+    assert "at most 1e+10 time steps of the shaking's dt = 6.86e-06 s" in msg
+    assert "1.46e+11 asked" in msg
+
+
+# ------------------------------------------------------------------ issue 22: too short a run
+@pytest.mark.parametrize(
+    ("frequency", "duration", "ramp", "defined"),
+    [
+        (5.0, 0.1, 0.0, False),  # half a period
+        (5.0, 0.19, 0.05, False),
+        (2.0, 0.3, 0.0, False),
+        (20.0, 0.04, 0.0, False),
+        (5.0, 0.2, 0.0, True),  # one period
+        (5.0, 0.3, 0.1, True),
+        (20.0, 0.1, 0.0, True),
+    ],
+)
+def test_a_run_shorter_than_a_period_has_no_regime(frequency, duration, ramp, defined):
+    """A scene shorter than one shaking period was classified "rigid": it is "undefined"
+    and the reason names shaking.duration (the run itself is not refused)."""
+    scene = tiny_scene().replace(
+        shaking={"frequency": frequency, "duration": duration, "ramp": ramp}
+    )
+    r = sweep.shake(scene, prepare.prepare(scene))
+    assert np.isfinite(r["sigma2_final"])
+    if defined:
+        assert r["regime"] == "rigid"  # Γ = 0.1 on the dry 52-grain bed
+        assert r["regime_reason"] is None
+    else:
+        assert r["regime"] == "undefined"
+        assert r["regime_reason"] == (
+            f"a run of {r['t_end']:.3g} s, less than one shaking period "
+            f"({1 / frequency:.3g} s): lengthen shaking.duration"
+        )
+
+
+@pytest.mark.parametrize("n", [2, 5, 10, 19])
+def test_classify_needs_one_period_of_samples(n):
+    """The rule on synthetic series: a rigid intruder (Σ2 = 1, no relative acceleration
+    beyond noise) sampled n of 20 samples per period is "undefined" below 20."""
+    rng = np.random.default_rng(n)
+    t = np.arange(n + 1) * 0.01
+    ax = rng.normal(0, 0.01, t.size)
+    short = observe.classify(t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2)
+    assert short[2] == "undefined"
+    t = np.arange(21) * 0.01
+    ax = rng.normal(0, 0.01, t.size)
+    full = observe.classify(t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2)
+    assert full[2] == "rigid"
+    # without a period (the old call) the short run was "rigid"
+    unchecked = observe.classify(
+        t[: n + 1], np.ones(n + 1), ax[: n + 1], ramp=0.0, g=9.81, well_posed=True
+    )
+    assert unchecked[2] == "rigid"
