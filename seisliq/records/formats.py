@@ -151,7 +151,6 @@ def _read_knet(path: Path):
     if i is None:
         raise ValueError("K-NET header without its 'Memo.' line")
     header = [ln.decode() + "\n" for ln in lines[: i + 1]]
-    hdr = _read_knet_hdr(header)
     (rate,) = _knet_field(header, "Sampling Freq(Hz)", _KNET_RATE, path)
     try:
         check_sampling_rate(rate, f"K-NET header 'Sampling Freq(Hz)' of {Path(path).name}")
@@ -167,6 +166,11 @@ def _read_knet(path: Path):
         )
         err.format = "KNET"
         raise err
+    # ObsPy's parser sees the two fields in a form it reads (their values are set below)
+    safe = {"Sampling Freq(Hz)": "1Hz", "Scale Factor": "1(gal)/1"}
+    hdr = _read_knet_hdr(
+        [next((f"{k} {v}\n" for k, v in safe.items() if ln.startswith(k)), ln) for ln in header]
+    )
     hdr["sampling_rate"] = rate
     hdr["calib"] = 0.01 * num / denom
     body = b" ".join(lines[i + 1 :])

@@ -63,6 +63,8 @@ SAC_DEPTH_METRES_ABOVE = 1000.0
 #: doi:10.1126/science.1163113); 10 g leaves room for a larger one, not for a corrupt sample
 #: (a K-NET spike gave Γ 5e28) or a unit error. As ``seisliq.maps.readers.shakemap_grid``.
 MAX_PGA_G = 10.0
+#: Start of the note of a header station position that is not on the Earth (not used).
+POSITION_NOTE = "station position not used"
 #: Start of the flag of a channel whose samples are all equal (dead, or a constant).
 DEAD_NOTE = "dead channel"
 #: A component whose time span falls short of its record's longest by more than this many
@@ -273,20 +275,38 @@ def read_metadata(path: Path) -> tuple[str, object]:
     return "events", events
 
 
-def _header_coords(trace) -> tuple[float, float] | None:
+def _header_coords(trace, notes: list[str] | None = None) -> tuple[float, float] | None:
+    """The station position the header gives, or None; a position off the Earth is not used
+    and ``notes`` gets the reason."""
     coords = trace.stats.get("coordinates")
+    found = []
     if coords and "latitude" in coords and "longitude" in coords:
-        lat, lon = float(coords["latitude"]), float(coords["longitude"])
-        if math.isfinite(lat) and math.isfinite(lon):
-            return lat, lon
+        found.append((float(coords["latitude"]), float(coords["longitude"])))
     for key in ("knet", "sac"):
         hdr = trace.stats.get(key)
         if hdr and "stla" in hdr and "stlo" in hdr:
-            return float(hdr["stla"]), float(hdr["stlo"])
+            found.append((float(hdr["stla"]), float(hdr["stlo"])))
+    for lat, lon in found:
+        if _station_position_ok(lat, lon):
+            return lat, lon
+        if notes is not None and math.isfinite(lat) and math.isfinite(lon):
+            notes.append(
+                f"{POSITION_NOTE}: the header's station latitude {lat:g}, longitude {lon:g} "
+                "is outside -90..90, -180..360 degrees"
+            )
     return None
 
 
-def _header_event(trace, path: str) -> Event | None:
+def _station_position_ok(lat: float, lon: float) -> bool:
+    """A station position on the Earth: latitude in [-90, 90], longitude in [-180, 360] (as
+    :class:`seisliq.events.Event`); else the header's position is not used (a record without
+    a position gets no distance, rather than a wrong one)."""
+    return math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 360
+
+
+def _header_event(trace, path: str, notes: list[str] | None = None) -> Event | None:
+    """The earthquake the header states, or None; one whose values are out of their domains
+    (e.g. latitude 141.5) is not used and ``notes`` gets the reason."""
     st = trace.stats
     try:
         stated = st.get("seisliq", {}).get("header_event")
@@ -331,7 +351,9 @@ def _header_event(trace, path: str) -> Event | None:
                 magnitude_type="SAC header",
                 source=f"header {path}",
             )
-    except (ValueError, TypeError, AttributeError):
+    except (ValueError, TypeError, AttributeError) as exc:
+        if notes is not None:
+            notes.append(f"header event not used: {exc}")
         return None
     return None
 
@@ -341,9 +363,10 @@ def _inventory_coords(inventory, trace) -> tuple[float, float] | None:
         return None
     try:
         c = inventory.get_coordinates(trace.id, trace.stats.starttime)
+        lat, lon = float(c["latitude"]), float(c["longitude"])
     except Exception:  # ObsPy raises a bare Exception when absent
         return None
-    return float(c["latitude"]), float(c["longitude"])
+    return (lat, lon) if _station_position_ok(lat, lon) else None
 
 
 def _convert(trace, path, fmt, inventory, user_units, processing, full_response, gravity):
@@ -416,7 +439,9 @@ def _flags(comps: list[Component]) -> list[str]:
     longest = max(spans.values())
     for c in comps:
         flags += [
-            f"{c.channel}: {n}" for n in c.notes if n.startswith((TRUNCATION_NOTE, CUT_NOTE))
+            f"{c.channel}: {n}"
+            for n in c.notes
+            if n.startswith((TRUNCATION_NOTE, CUT_NOTE, POSITION_NOTE))
         ]
         lo, hi = float(c.acceleration.min()), float(c.acceleration.max())
         if lo == hi:
@@ -617,6 +642,8 @@ def read_folder(
                     header_pga = own.get("header_peak")
                 else:
                     header_pga = 0.01 * knet["accmax"] if "accmax" in knet else None
+                position_notes: list[str] = []
+                coords = _header_coords(tr, position_notes) or _inventory_coords(inventory, tr)
                 candidates.append(
                     (
                         len(caught) + doubts_of.get(str(path), 0),
@@ -635,10 +662,12 @@ def read_folder(
                             endtime=tr.stats.endtime,
                             units_source=source,
                             file_format=fmt,
-                            station_coords=_header_coords(tr) or _inventory_coords(inventory, tr),
-                            header_event=_header_event(tr, path),
+                            station_coords=coords,
+                            header_event=_header_event(tr, path, position_notes),
                             header_pga=header_pga,
-                            notes=list(dict.fromkeys([*caught, *own.get("notes", [])])),
+                            notes=list(
+                                dict.fromkeys([*caught, *own.get("notes", []), *position_notes])
+                            ),
                             processing=own.get(
                                 "processing", "raw" if fmt in ("KNET", "MSEED") else ""
                             ),

@@ -109,6 +109,8 @@ def knet_units_check(path: str | Path, trace) -> None:
     if not trace.stats.calib > 0:
         raise UnitError(f"K-NET scale factor is not positive (calib {trace.stats.calib})")
     duration = trace.stats.knet.get("duration")
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise UnitError(f"K-NET header 'Duration Time(s)' is {duration:g}: allowed finite, > 0 s")
     if duration is not None:
         expected = round(duration * trace.stats.sampling_rate)
         # the header duration counts the samples (npts = duration * rate), allow one sample

@@ -48,6 +48,9 @@ __all__ = [
 #: Largest strong-motion text file read [bytes]; the corpus's largest is 3 MiB. Parsing text
 #: costs about 20 bytes of memory per byte read, so the cap bounds a reader's memory too.
 MAX_TEXT_BYTES = 64 << 20
+#: Most samples a text file of MAX_TEXT_BYTES holds (a digit and a separator each) [-]; a
+#: grid built from a header or from sample times is never larger.
+MAX_TEXT_SAMPLES = MAX_TEXT_BYTES // 2
 #: Standard gravity [m s-2]: the "g" of accelerograph headers (CGPM 1901).
 STANDARD_GRAVITY = 9.80665
 #: The processing stages a reader names (``stats.seisliq.processing``):
@@ -248,6 +251,12 @@ def resample_uneven(times: np.ndarray, values: np.ndarray, what: str):
     ticks = np.round(steps / unit).astype(np.int64)
     delta = float(np.gcd.reduce(ticks)) * unit
     n = round((times[-1] - times[0]) / delta) + 1
+    if n > MAX_TEXT_SAMPLES:
+        raise FormatError(
+            f"{what}: {times.size} sample times from {times[0]:g} to {times[-1]:g} s on a "
+            f"{delta:g} s grid need {n:,} samples, more than a text file can hold "
+            f"({MAX_TEXT_SAMPLES:,}): garbled times"
+        )
     grid = times[0] + delta * np.arange(n)
     return np.interp(grid, times, values), delta
 

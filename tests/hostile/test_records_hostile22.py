@@ -1,0 +1,469 @@
+"""Hostile records and catalogs of issue 22 (items 4, 6, 7, 8): traces sized past the memory
+budget (refused from the header, before their samples are read, with the estimate), K-NET
+headers whose sampling rate or scale factor is garbled, peaks no ground can have, dead
+channels, station positions and catalog events off the Earth, duplicate event ids, and XML
+entities after padding. Every file is tiny and built in ``tmp_path``."""
+
+from __future__ import annotations
+
+import json
+import tracemalloc
+import warnings
+
+import numpy as np
+import pytest
+from hostile import record, run_cli
+
+from seisliq.events import read_catalog
+from seisliq.maps.budget import format_bytes
+from seisliq.materials import get_soil
+from seisliq.records import UserUnits, process_records
+from seisliq.records._obspy import obspy
+from seisliq.records.memory import (
+    BASE_BYTES,
+    PEAK_BYTES_PER_SAMPLE,
+    header_samples,
+    record_bytes,
+)
+from seisliq.records.metrics import component_metrics
+from seisliq.records.readers import FormatError
+from seisliq.records.readers._common import resample_uneven
+
+G0 = 9.80665
+#: user units of the synthetic traces (their data are m/s2)
+SI = UserUnits("m/s2", 1.0)
+
+
+def _trace(channel="HNE", npts=2000, peak=1.0, station="HOST", data=None, rate=100.0):
+    if data is None:
+        t = np.arange(npts) / rate
+        data = peak * np.sin(2 * np.pi * 2.0 * t) * np.exp(-(((t - t.mean()) / 3.0) ** 2))
+        data /= np.abs(data).max() / peak
+    return obspy.Trace(
+        np.asarray(data, dtype=np.float32),
+        header={
+            "network": "XX",
+            "station": station,
+            "channel": channel,
+            "sampling_rate": rate,
+            "starttime": obspy.UTCDateTime(2020, 1, 1),
+        },
+    )
+
+
+def _write(folder, traces, fmt="MSEED", suffix="mseed"):
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for tr in traces:
+        path = folder / f"{tr.stats.station}.{tr.stats.channel}.{suffix}"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tr.write(str(path), format=fmt)
+        paths.append(path)
+    return paths
+
+
+def _reasons(result) -> dict[str, str]:
+    return {
+        p.rsplit("/", 1)[-1]: r
+        for p, r in zip(result.report["path"], result.report["reason"], strict=True)
+    }
+
+
+# ---------------------------------------------------------------- memory (item 4)
+@pytest.mark.parametrize(
+    ("fmt", "suffix", "source"),
+    [
+        ("MSEED", "mseed", "stated by its MSEED header"),
+        ("SAC", "sac", "stated by its SAC header"),
+        ("GSE2", "gse2", "GSE2 trace"),  # no header count read ahead: checked after reading
+    ],
+)
+def test_a_trace_past_the_budget_is_refused_with_its_estimate(tmp_path, fmt, suffix, source):
+    npts = 20_000
+    tr = _trace(npts=npts)
+    if fmt == "GSE2":
+        tr.data = (tr.data * 1000).astype(np.int32)
+    (path,) = _write(tmp_path, [tr], fmt, suffix)
+    if fmt != "GSE2":
+        assert header_samples(path, fmt) == npts
+    need = record_bytes(npts)
+    units = UserUnits("mm/s2", 1.0) if fmt == "GSE2" else SI
+    result = process_records([path], get_soil("clay"), user_units=units, memory=need - 1)
+    why = _reasons(result)[path.name]
+    record(f"records {fmt} past --memory", True)
+    assert len(result.records) == 0
+    assert why.startswith(f"memory: 20,000 samples ({source}")
+    assert f"need about {format_bytes(need)}" in why
+    assert f"budget of {format_bytes(need - 1)}" in why
+    ok = process_records([path], get_soil("clay"), user_units=units, memory=need)
+    assert len(ok.records) == 1  # the estimate is the threshold, to the byte
+
+
+def test_the_folder_read_before_counts_against_the_budget(tmp_path):
+    paths = _write(tmp_path, [_trace("HNE", 20_000), _trace("HNN", 20_000)])
+    budget = record_bytes(20_000, held=20_000) - 1
+    result = process_records(paths, get_soil("clay"), user_units=SI, memory=budget)
+    why = _reasons(result)
+    assert "HOST.HNE.mseed" not in why  # the first fits
+    assert "with 20,000 samples of its folder read before it" in why["HOST.HNN.mseed"]
+    assert "split the folder" in why["HOST.HNN.mseed"]
+    assert result.records["channels"].tolist() == ["HNE"]
+
+
+def test_a_text_file_past_the_budget_is_refused_before_parsing(tmp_path):
+    path = _knet(tmp_path / "a.EW")
+    size = path.stat().st_size
+    result = process_records([path], get_soil("clay"), memory=BASE_BYTES + 20 * size - 1)
+    assert _reasons(result)["a.EW"].startswith("memory: a K-NET text file of")
+    assert len(process_records([path], get_soil("clay"), memory=BASE_BYTES + 20 * size).records)
+
+
+def test_processing_peak_is_within_the_estimate():
+    """The processing's own peak (tracemalloc: NumPy's arrays) stays under the per-sample
+    constant of the estimate; it was 155 bytes a sample before the temporaries were freed."""
+    n = 200_000
+    acc = np.sin(np.arange(n) * 0.1) * np.exp(-(((np.arange(n) - n / 2) / (n / 8)) ** 2))
+    tracemalloc.start()
+    try:
+        component_metrics(acc, 0.01)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak / n < 90, f"{peak / n:.0f} bytes a sample"
+    assert peak / n < PEAK_BYTES_PER_SAMPLE
+
+
+@pytest.mark.parametrize("text", ["0", "abc", "-1G", "nan", "inf", "", "512K", "150M"])
+def test_memory_option_refuses_bad_budgets(tmp_path, capsys, text):
+    (path,) = _write(tmp_path, [_trace()])
+    rc, _, err = run_cli(
+        [
+            "records",
+            str(path),
+            "--units",
+            "m/s2",
+            "-o",
+            str(tmp_path / "o.csv"),
+            f"--memory={text}",
+        ],
+        capsys,
+    )
+    assert rc == 2
+    assert "--memory" in err or "memory out of domain" in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_memory_option_refuses_in_the_cli(tmp_path, capsys):
+    (path,) = _write(tmp_path, [_trace(npts=400_000)])
+    rc, out, _ = run_cli(
+        ["records", str(path), "--units", "m/s2", "-o", str(tmp_path / "o.csv"), "--memory=240M"],
+        capsys,
+    )
+    assert rc == 0
+    assert "0 record(s)" in out
+    assert "1 problem(s)" in out
+    report = (tmp_path / "o_report.csv").read_text()
+    assert "400,000 samples (stated by its MSEED header) need about 245.8 MiB" in report
+
+
+def test_a_grid_of_garbled_sample_times_is_refused_before_allocating():
+    times = np.array([0.0, 0.001, 0.002, 1e6])
+    with pytest.raises(FormatError, match="garbled times"):
+        resample_uneven(times, np.zeros(4), "DMG film")
+
+
+# ---------------------------------------------------------------- K-NET headers (item 7)
+def _knet(
+    path, rate="100Hz", scale="3920(gal)/6170801", counts=None, station_lat="36.1184", hz=100
+):
+    if counts is None:
+        t = np.arange(2000) / 100.0
+        counts = (4800 + 300 * np.sin(2 * np.pi * 2 * t) * np.exp(-(((t - 10) / 3) ** 2))).round()
+    counts = np.asarray(counts)
+    fields = [
+        ("Origin Time", "2011/06/30 23:45:00"),
+        ("Lat.", "36.213"),
+        ("Long.", "137.943"),
+        ("Depth. (km)", "5"),
+        ("Mag.", "2.4"),
+        ("Station Code", "HOSTIL"),
+        ("Station Lat.", station_lat),
+        ("Station Long.", "137.9389"),
+        ("Station Height(m)", "720"),
+        ("Record Time", "2011/06/30 23:45:48"),
+        ("Sampling Freq(Hz)", rate),
+        ("Duration Time(s)", f"{counts.size / hz:g}"),
+        ("Dir.", "E-W"),
+        ("Scale Factor", scale),
+        ("Max. Acc. (gal)", "0.1"),
+        ("Last Correction", "2011/06/30 23:45:33"),
+        ("Memo.", ""),
+    ]
+    head = "".join(f"{k:<18}{v}\n" for k, v in fields)
+    body = "\n".join(
+        " ".join(f"{int(c):8d}" if abs(c) < 1e15 else f"{c:8g}" for c in counts[i : i + 8])
+        for i in range(0, counts.size, 8)
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(head + body + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "rate", ["1e9Hz", "0Hz", "-100Hz", "nanHz", "infHz", "Hz", "0.5Hz", "2e4Hz", "abcHz", ""]
+)
+def test_knet_sampling_rate_outside_its_range_is_refused(tmp_path, rate):
+    path = _knet(tmp_path / "r.EW", rate=rate)
+    result = process_records([path], get_soil("clay"))
+    why = _reasons(result)["r.EW"]
+    record(f"K-NET Sampling Freq {rate!r}", "Sampling Freq(Hz)" in why)
+    assert len(result.records) == 0
+    assert why.startswith("not readable as KNET: K-NET header 'Sampling Freq(Hz)' of r.EW")
+    assert ("1-10000 Hz" in why) or ("not readable" in why.split("of r.EW")[1])
+
+
+@pytest.mark.parametrize("written", ["100Hz", "1e2Hz", "100.0Hz", "200Hz"])
+def test_knet_sampling_rate_is_read_whole(tmp_path, written):
+    rate = float(written[:-2])
+    result = process_records([_knet(tmp_path / "r.EW", rate=written, hz=rate)], get_soil("clay"))
+    assert result.records["sampling_hz"].tolist() == [rate]
+
+
+def test_knet_scale_factor_keeps_its_exponent(tmp_path):
+    plain = process_records(
+        [_knet(tmp_path / "a" / "p.EW", scale="3920(gal)/6170801")], get_soil("clay")
+    )
+    expo = process_records(
+        [_knet(tmp_path / "b" / "e.EW", scale="3.92e3(gal)/6170801")], get_soil("clay")
+    )
+    # (ObsPy read '3.92e3' as 3: a PGA 1307 times too small)
+    assert expo.records["pga_m_s2"].tolist() == plain.records["pga_m_s2"].tolist()
+    assert plain.records["pga_m_s2"].iloc[0] > 0
+
+
+@pytest.mark.parametrize(
+    "scale",
+    ["0(gal)/6170801", "-3920(gal)/6170801", "nan(gal)/1", "inf(gal)/1", "3920(gal)/0",
+     "(gal)/6170801", "1e400(gal)/1", "3920(gal)", "3920(gal)/-5"],
+)  # fmt: skip
+def test_knet_bad_scale_factor_is_refused(tmp_path, scale):
+    result = process_records([_knet(tmp_path / "d" / "s.EW", scale=scale)], get_soil("clay"))
+    why = _reasons(result)["s.EW"]
+    record(f"K-NET Scale Factor {scale!r}", "Scale Factor" in why)
+    assert len(result.records) == 0
+    assert "K-NET header 'Scale Factor' of s.EW" in why
+
+
+# ---------------------------------------------------------------- plausibility (item 7)
+@pytest.mark.parametrize("peak_g", [10.5, 1e3, 1e29])
+def test_a_peak_no_ground_can_have_is_refused(tmp_path, peak_g):
+    paths = _write(tmp_path, [_trace("HNE", peak=peak_g * G0), _trace("HNN", peak=0.2 * G0)])
+    result = process_records(paths, get_soil("clay"), user_units=SI)
+    why = _reasons(result)["HOST.HNE.mseed"]
+    record(f"records PGA {peak_g:g} g", "not physical" in why)
+    assert "not physical, allowed up to 10 g" in why
+    assert f"({peak_g:.4g} g)" in why or peak_g > 1e20
+    # the record goes on with its good component
+    assert result.records["channels"].tolist() == ["HNN"]
+    assert result.records["gamma"].iloc[0] == pytest.approx(0.2 * G0 / 9.8, rel=0.02)
+
+
+@pytest.mark.parametrize("peak_g", [0.5, 9.0])
+def test_a_strong_but_physical_peak_is_kept(tmp_path, peak_g):
+    (path,) = _write(tmp_path, [_trace("HNE", peak=peak_g * G0)])
+    result = process_records([path], get_soil("clay"), user_units=SI)
+    assert result.records["pga_m_s2"].iloc[0] == pytest.approx(peak_g * G0, rel=0.01)
+
+
+def test_a_knet_spike_is_refused(tmp_path):
+    t = np.arange(2000) / 100.0
+    counts = (4800 + 300 * np.sin(2 * np.pi * 2 * t)).round()
+    counts[1000] = 1e30  # Γ 5e28 once scaled
+    result = process_records([_knet(tmp_path / "k.EW", counts=counts)], get_soil("clay"))
+    assert "not physical" in _reasons(result)["k.EW"]
+    assert len(result.records) == 0
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("zeros", 0.0), ("constant", 5.0), ("negative", -3.0)]
+)
+def test_dead_channels_are_flagged(tmp_path, name, value):
+    dead = _trace("HNE", data=np.full(2000, value))
+    paths = _write(tmp_path, [dead, _trace("HNN", peak=1.0)])
+    result = process_records(paths, get_soil("clay"), user_units=SI)
+    flags = result.records["flags"].iloc[0]
+    record(f"records dead channel {name}", "dead channel" in flags)
+    assert f"HNE: dead channel (all 2000 samples equal {value:g} m/s2)" in flags
+    assert "HNN" not in flags
+    rep = result.report[result.report["status"] == "flagged"]
+    assert rep["path"].str.endswith("HOST.HNE.mseed").tolist() == [True]
+
+
+def test_a_record_of_dead_channels_only_is_flagged_not_just_rigid(tmp_path):
+    paths = _write(tmp_path, [_trace(c, data=np.zeros(2000)) for c in ("HNE", "HNN")])
+    row = process_records(paths, get_soil("clay"), user_units=SI).records.iloc[0]
+    assert row["pga_m_s2"] == 0.0
+    assert row["flags"].count("dead channel") == 2
+
+
+@pytest.mark.parametrize("lat", ["141.5", "-91", "1e30"])
+def test_a_station_off_the_earth_is_not_used(tmp_path, lat):
+    result = process_records([_knet(tmp_path / "p.EW", station_lat=lat)], get_soil("clay"))
+    row = result.records.iloc[0]
+    assert np.isnan(row["station_latitude"])
+    assert np.isnan(row["hypocentral_distance_km"])
+    assert (
+        f"station position not used: the header's station latitude {float(lat):g}" in row["flags"]
+    )
+
+
+# ---------------------------------------------------------------- catalogs (item 7)
+CSV_HEAD = "id,time,latitude,longitude,depth,mag,magType\n"
+GOOD = "e1,2020-01-01T00:00:00,35.0,-117.0,8.0,6.1,Mw\n"
+
+
+@pytest.mark.parametrize(
+    ("row", "field"),
+    [
+        ("e2,2020-01-02T00:00:00,141.5,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,-91,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,nan,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,inf,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,abc,-117,8,6,Mw", "latitude"),
+        ("e2,2020-01-02T00:00:00,35,400,8,6,Mw", "longitude"),
+        ("e2,2020-01-02T00:00:00,35,-117,-20,6,Mw", "depth"),
+        ("e2,2020-01-02T00:00:00,35,-117,1e4,6,Mw", "depth"),
+        ("e2,2020-01-02T00:00:00,35,-117,8000,6,Mw", "depth"),
+        ("e2,2020-01-02T00:00:00,35,-117,8,11,Mw", "magnitude"),
+        ("e2,2020-01-02T00:00:00,35,-117,8,-5,Mw", "magnitude"),
+        ("e2,2020-01-02T00:00:00,35,-117,8,nan,Mw", "magnitude"),
+        ("e2,not a time,35,-117,8,6,Mw", "time"),
+        ("e2,,35,-117,8,6,Mw", "time"),
+    ],
+)
+def test_a_catalog_event_off_its_domain_is_refused_by_name(tmp_path, row, field):
+    path = tmp_path / "cat.csv"
+    path.write_text(CSV_HEAD + GOOD + row + "\n")
+    with pytest.raises(ValueError, match="catalog") as info:
+        read_catalog(path)
+    msg = str(info.value)
+    record(f"catalog CSV {row}", "line 3 (id 'e2')" in msg)
+    assert f"catalog {path}, line 3 (id 'e2'): " in msg
+    assert field in msg
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [{"lat": 141.5}, {"lon": -500}, {"depth": 2e4}, {"mag": 12}, {"lat": None}, {"lat": "x"}],
+)
+def test_a_json_event_off_its_domain_is_refused_by_name(tmp_path, bad):
+    ev = {"id": "j1", "time": "2020-01-01T00:00:00", "lat": 35.0, "lon": -117, "depth": 8}
+    ev2 = {**ev, "id": "j2", **bad}
+    path = tmp_path / "ev.json"
+    path.write_text(json.dumps([ev, ev2]))
+    with pytest.raises(ValueError, match=r"catalog .*ev.json, item 2 \(id 'j2'\): "):
+        read_catalog(path)
+    feats = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "id": f"g{k}",
+                "properties": {"time": 1577836800000, "mag": e.get("mag", 6.0)},
+                "geometry": {"type": "Point", "coordinates": [e["lon"], e["lat"], e["depth"]]},
+            }
+            for k, e in enumerate((ev, ev2))
+        ],
+    }
+    path.write_text(json.dumps(feats))
+    with pytest.raises(ValueError, match=r"feature 2 \(id 'g1'\): "):
+        read_catalog(path)
+
+
+def test_quakeml_event_off_its_domain_is_refused_by_name(tmp_path):
+    from obspy.core.event import Catalog, Event, Magnitude, Origin, ResourceIdentifier
+
+    def event(name, depth_m, mag):
+        o = Origin(time=obspy.UTCDateTime(2020, 1, 1), latitude=35.0, longitude=-117.0)
+        o.depth = depth_m
+        ev = Event(resource_id=ResourceIdentifier(f"smi:local/event/{name}"), origins=[o])
+        ev.magnitudes = [Magnitude(mag=mag, magnitude_type="Mw")]
+        return ev
+
+    path = tmp_path / "cat.xml"
+    Catalog([event("q1", 8000.0, 6.0), event("q2", 2e7, 6.0)]).write(str(path), "QUAKEML")
+    with pytest.raises(ValueError, match=r"event 2 \(id 'q2'\): event depth_km out of domain"):
+        read_catalog(path)
+    Catalog([event("q1", 8000.0, 6.0), event("q2", 8000.0, 15.0)]).write(str(path), "QUAKEML")
+    with pytest.raises(ValueError, match=r"event 2 \(id 'q2'\): event magnitude out of domain"):
+        read_catalog(path)
+    Catalog([event("q1", 8000.0, 6.0), event("q1", 9000.0, 5.0)]).write(str(path), "QUAKEML")
+    with pytest.raises(ValueError, match=r"event id 'q1' appears twice \(events 1 and 2\)"):
+        read_catalog(path)
+
+
+@pytest.mark.parametrize("kind", ["csv", "json", "geojson"])
+def test_duplicate_event_ids_are_refused(tmp_path, kind):
+    if kind == "csv":
+        path = tmp_path / "cat.csv"
+        path.write_text(CSV_HEAD + GOOD + GOOD.replace("6.1", "5.0"))
+    else:
+        ev = {"id": "e1", "time": "2020-01-01T00:00:00", "lat": 35.0, "lon": -117, "depth": 8}
+        obj = [ev, {**ev, "lat": 36.0}]
+        if kind == "geojson":
+            obj = {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "id": "e1",
+                        "properties": {"time": 1577836800000, "mag": 6.0},
+                        "geometry": {"type": "Point", "coordinates": [-117, lat, 8]},
+                    }
+                    for lat in (35.0, 36.0)
+                ],
+            }
+        path = tmp_path / f"cat.{kind}"
+        path.write_text(json.dumps(obj))
+    with pytest.raises(ValueError, match=r"event id 'e1' appears twice \(events 1 and 2\)"):
+        read_catalog(path)
+
+
+def test_a_bad_catalog_is_one_cli_line(tmp_path, capsys):
+    (path,) = _write(tmp_path / "w", [_trace()])
+    cat = tmp_path / "cat.csv"
+    cat.write_text(CSV_HEAD + GOOD + "e2,2020-01-02T00:00:00,141.5,-117,8,6,Mw\n")
+    rc, _, err = run_cli(
+        ["records", str(path), "--units=m/s2", f"--events={cat}", f"-o={tmp_path / 'o.csv'}"],
+        capsys,
+    )
+    assert rc == 2
+    assert "line 3 (id 'e2'): event latitude out of domain: allowed -90..90" in err
+
+
+# ---------------------------------------------------------------- XML (item 6)
+PAD = b"<!-- " + b"x" * (1 << 20) + b" -->\n"
+ENTITY = b'<!DOCTYPE q [<!ENTITY big "' + b"A" * 64 + b'">]>\n'
+
+
+@pytest.mark.parametrize("where", ["folder", "--inventory", "--events"])
+def test_xml_entities_after_padding_are_refused_everywhere(tmp_path, capsys, where):
+    (wave,) = _write(tmp_path / "w", [_trace()])
+    xml = b'<?xml version="1.0"?>\n' + PAD + ENTITY + b"<q>&big;</q>\n"
+    evil = (tmp_path / "w" if where == "folder" else tmp_path) / "evil.xml"
+    evil.write_bytes(xml)
+    argv = ["records", str(tmp_path / "w"), "--units", "m/s2", "-o", str(tmp_path / "o.csv")]
+    argv += ["--no-progress", *([where, str(evil)] if where != "folder" else [])]
+    rc, _, err = run_cli(argv, capsys)
+    if where == "folder":
+        assert rc == 0
+        report = (tmp_path / "o_report.csv").read_text()
+        assert "evil.xml" in report
+        assert "declares XML entities" in report
+    else:
+        assert rc == 2
+        assert "declares XML entities" in err
+        assert wave.exists()
+        assert not (tmp_path / "o.csv").exists()
