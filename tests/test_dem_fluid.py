@@ -17,6 +17,7 @@ import csv
 import math
 from pathlib import Path
 
+import dem_replay as replay
 import numpy as np
 import pytest
 
@@ -368,20 +369,47 @@ def test_closed_form_limits():
 
 
 # -- the onset limits (committed results of dem/studies/fluid_limits.py) ------------------------
-LIMITS = ROOT / "dem" / "results" / "fluid" / "limits.csv"
+FLUID = ROOT / "dem" / "results" / "fluid"
+LIMITS = FLUID / "limits.csv"
+LIMITS_SETTLED = FLUID / "settled" / "limits.csv"
 
 
 def _paired_ratio(rows, a: str, b: str) -> tuple[float, float, int]:
     """Mean and standard error over packings of Γ_L,a / Γ_L,b (the same seed's packing)."""
     by = {}
     for r in rows:
-        by.setdefault(r["condition"], {})[r["seed"]] = float(r["gamma"])
+        by.setdefault(r["condition"], {})[str(r["seed"])] = float(r["gamma"])
     seeds = sorted(set(by.get(a, {})) & set(by.get(b, {})))
     ratio = np.array([by[a][s] / by[b][s] for s in seeds])
     return float(ratio.mean()), float(ratio.std(ddof=1) / math.sqrt(ratio.size)), ratio.size
 
 
-LIMITS_SETTLED = ROOT / "dem" / "results" / "fluid" / "settled" / "limits.csv"
+def _replayed(committed: list[dict], onset) -> list[dict]:
+    """Each committed onset searched again by today's code over its committed runs; the
+    search must end where the committed one did (Γ, bracket and run count, exactly: the
+    runs are the same rows)."""
+    out = []
+    for r in committed:
+        new = onset(r)
+        for col in ("gamma", "lo", "hi", "runs"):
+            assert float(new[col]) == pytest.approx(float(r[col]), rel=1e-12), (r, col)
+        out.append({**r, **new})
+    return out
+
+
+def _limits_replay(monkeypatch, tmp_path, table):
+    fl = replay.study("fluid_limits", monkeypatch)
+    replay.forbid_simulation(monkeypatch)
+    settled = table == LIMITS_SETTLED
+    monkeypatch.setattr(fl, "OUT", tmp_path)
+    dest = replay.runs_in(table.parent, tmp_path / "settled" if settled else tmp_path)
+    monkeypatch.setitem(fl.DEST, "out", dest)
+    committed = [
+        r
+        for r in replay.read_csv(table)
+        if math.isfinite(float(r["gamma"])) and r["condition"] in ("dry", "none", "dragged")
+    ]
+    return _replayed(committed, lambda r: fl.onset(r["condition"], int(r["seed"])))
 
 
 @pytest.mark.parametrize(
@@ -391,18 +419,16 @@ LIMITS_SETTLED = ROOT / "dem" / "results" / "fluid" / "settled" / "limits.csv"
         pytest.param(LIMITS_SETTLED, id="settled-5e-8"),
     ],
 )
-def test_onset_limits_of_the_periodic_bed(table):
+def test_onset_limits_of_the_periodic_bed(table, monkeypatch, tmp_path):
     """≥ 4 packings, each shaken dry, immersed without drag and immersed with the water
-    dragged along (f/f_c = 0.01, Φ' = 0.4); bed-slip onsets paired by packing. Without drag
+    dragged along (f/f_c = 0.01, Φ' = 0.4); bed-slip onsets paired by packing, each searched
+    again by today's code over its committed runs (:mod:`dem_replay`). Without drag
     Γ_L/Γ_L,dry is the paper's (ρ_g − ρ_w)/ρ_g within 2 s.e.; with the water dragged it is
     σ'_v/σ_v = (1−Φ)(ρ_g−ρ_w)/ρ_sat within 2 s.e.; and the drag lowers the onset by more than
     2 s.e. (the two limits are told apart). Measured (8 packings), default settling:
     0.046 ± 0.009 vs 0.048, 0.033 ± 0.007 vs 0.029, a factor 0.71 ± 0.05 (the closed form's
     0.61 is 2.1 s.e. away); settled to 5e-8: 0.051 ± 0.013, 0.032 ± 0.007, 0.64 ± 0.03."""
-    if not table.exists():
-        pytest.skip(f"{table} not committed")
-    with open(table, newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if math.isfinite(float(r["gamma"]))]
+    rows = _limits_replay(monkeypatch, tmp_path, table)
     none, se, n = _paired_ratio(rows, "none", "dry")
     assert n >= 4
     assert abs(none - theory.gamma_l(1, RHO_G)) < 2 * se
@@ -413,21 +439,85 @@ def test_onset_limits_of_the_periodic_bed(table):
     assert 1 - factor > 2 * se
 
 
+def _first_runs(condition: str, hi: float, folder: Path = FLUID) -> list[dict]:
+    """The run at the top of the bracket ``hi`` of each packing's onset search of
+    ``condition`` (the same Γ for every packing)."""
+    from seisliq.dem import sweep
+
+    out = []
+    for path in sorted(folder.glob(f"limits_{condition}_seed*.csv")):
+        (row,) = [r for r in sweep.read_results(path) if r["gamma"] == hi]
+        out.append({**row, "seed": int(path.stem.rsplit("seed", 1)[1])})
+    return out
+
+
+@pytest.mark.parametrize(("condition", "seed"), [("none", 1)])
+def test_a_committed_run_of_the_limits_is_recomputed(condition, seed, monkeypatch, tmp_path):
+    """One run of the committed limits simulated again (209 grains, 1.2 s at Γ = 0.05,
+    immersed without drag, from its committed packing): its bed slip is the committed row's
+    within 3 s.d. of the 8 packings' bed slip at that Γ (0.040 ± 0.010: on another CPU the
+    run diverges from its bits, by less than one packing differs from another) and above
+    the onset (SLIP_ONSET = 0.003) — a change of the engine, the water or the bed-slip
+    rule that moved it by more fails."""
+    from seisliq.dem.probes import SLIP_ONSET
+
+    fl = replay.study("fluid_limits", monkeypatch)
+    water, changes, (_, hi) = fl.CONDITIONS[condition]
+    firsts = _first_runs(condition, hi)
+    assert len(firsts) == 8
+    row = next(r for r in firsts if r["seed"] == seed)
+    base = fl.base_scene(seed).replace(**changes)
+    new = replay.rerun(base, water, row["gamma"], 5.0, fl.DURATION, FLUID / "states", tmp_path)
+    tol = replay.ensemble_tolerance([r["bed_slip"] for r in firsts])
+    assert abs(new["bed_slip"] - row["bed_slip"]) < tol
+    assert new["bed_slip"] > SLIP_ONSET
+    assert new["steps"] == row["steps"]
+    assert new["scene_key"] == row["scene_key"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("condition", ["dry", "dragged", "walled_none"])
+def test_committed_runs_of_the_other_limits_are_recomputed(condition, monkeypatch, tmp_path):
+    """As above for the first run (top of the bracket) of packing 1 of the other conditions
+    (about 5-10 s each): within 3 s.d. of the packings' bed slip at that Γ."""
+    fl = replay.study("fluid_limits", monkeypatch)
+    water, changes, (_, hi) = fl.CONDITIONS[condition]
+    firsts = _first_runs(condition, hi)
+    row = next(r for r in firsts if r["seed"] == 1)
+    base = fl.base_scene(1).replace(**changes)
+    new = replay.rerun(base, water, row["gamma"], 5.0, fl.DURATION, FLUID / "states", tmp_path)
+    tol = replay.ensemble_tolerance([r["bed_slip"] for r in firsts])
+    assert abs(new["bed_slip"] - row["bed_slip"]) < tol
+
+
 CLOSED_BOX = ROOT / "dem" / "results" / "closed_box.csv"
 
 
-def test_closed_box_calibration_with_the_walls_gradient():
+def test_closed_box_calibration_with_the_walls_gradient(monkeypatch, tmp_path):
     """The calibration scene (1 878 grains, 24 cm walled box, 6 packings; bed-slip rule, 5 Hz)
-    with and without ``water.horizontal_gradient`` (committed by dem/studies/closed_box.py).
+    with and without ``water.horizontal_gradient`` (committed by dem/studies/closed_box.py;
+    every onset searched again by today's code over its committed runs).
     The gradient acts on immersed area only: the dry onsets are the same, packing by packing.
     With it the closed box's Γ_L is μ_eff, as dry: wet/dry within 2 s.e. of 1 for the immersed
     and the saturated bed (measured 0.91 ± 0.05, 1.10 ± 0.13); it raises the wet onsets by an
     order of magnitude (immersed ×22.4 ± 0.3 against ρ_g/(ρ_g − ρ_w) = 21; saturated, whose
     top grains stick out, ×14 ± 0.5 against 16 for its buoyant-weight ratio as built)."""
-    if not CLOSED_BOX.exists():
-        pytest.skip(f"{CLOSED_BOX} not committed")
-    with open(CLOSED_BOX, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    cb = replay.study("closed_box", monkeypatch)
+    replay.forbid_simulation(monkeypatch)
+    monkeypatch.setattr(cb, "RES", replay.runs_in(cb.RES, tmp_path, "cal*_runs_*.csv"))
+    found = cb.onsets()
+    onsets = [
+        {"condition": c, "seed": seed, "gamma": o.gamma, "lo": o.lo, "hi": o.hi, "runs": o.runs}
+        for c, per_seed in found.items()
+        for seed, o in zip(cb.SEEDS, per_seed, strict=True)
+    ]
+    committed = {(r["condition"], r["seed"]): r for r in replay.read_csv(CLOSED_BOX)}
+    rows = _replayed(
+        [committed[(r["condition"], str(r["seed"]))] for r in onsets],
+        lambda r: next(
+            o for o in onsets if (o["condition"], str(o["seed"])) == (r["condition"], r["seed"])
+        ),
+    )
     by = {}
     for r in rows:
         by.setdefault(r["condition"], {})[r["seed"]] = float(r["gamma"])
