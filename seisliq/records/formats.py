@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .memory import check_samples, check_text, header_samples
+from .memory import MSEED_HEAD_BYTES, check_samples, check_text, header_samples, mseed_head
 from .readers._common import FormatError
 
 __all__ = [
@@ -223,6 +223,13 @@ def mseed_truncation(path: Path) -> str | None:
 
     size = path.stat().st_size
     offset = 0
+    with open(path, "rb") as fh:  # fast path: each record's head read directly
+        while offset < size:
+            fh.seek(offset)
+            length, _ = mseed_head(fh.read(MSEED_HEAD_BYTES))
+            if length is None or offset + length > size:
+                break  # ObsPy's parser below says why
+            offset += length
     while offset < size:
         try:
             info = get_record_information(str(path), offset=offset)

@@ -36,6 +36,7 @@ __all__ = [
     "check_text",
     "default_budget",
     "header_samples",
+    "mseed_head",
     "record_bytes",
 ]
 
@@ -53,7 +54,7 @@ TEXT_BYTES_PER_BYTE = 20
 _SAC_HEADER_BYTES = 632
 _SAC_NPTS, _SAC_NVHDR = 79 * 4, 76 * 4
 #: Bytes of a MiniSEED record read to find its length and sample count [bytes].
-_MSEED_HEAD = 64
+MSEED_HEAD_BYTES = 64
 
 
 class RecordMemoryError(ValueError):
@@ -100,10 +101,10 @@ def _mseed_samples(path: Path) -> int | None:
     total, offset = 0, 0
     size = path.stat().st_size
     with open(path, "rb") as fh:
-        while offset + _MSEED_HEAD <= size:
+        while offset + MSEED_HEAD_BYTES <= size:
             fh.seek(offset)
-            head = fh.read(_MSEED_HEAD)
-            length, npts = _mseed_head(head)
+            head = fh.read(MSEED_HEAD_BYTES)
+            length, npts = mseed_head(head)
             if length is None:
                 break  # not a record header here: the reader says what is wrong
             total += npts
@@ -111,9 +112,9 @@ def _mseed_samples(path: Path) -> int | None:
     return total if offset else None
 
 
-def _mseed_head(head: bytes) -> tuple[int | None, int]:
+def mseed_head(head: bytes) -> tuple[int | None, int]:
     """(record length [bytes], samples) of one MiniSEED record head, or (None, 0)."""
-    if len(head) < _MSEED_HEAD or head[6:7] not in b"DRQM":
+    if len(head) < MSEED_HEAD_BYTES or head[6:7] not in b"DRQM":
         return None, 0
     for order in "><":
         (year,) = struct.unpack_from(f"{order}H", head, 20)
@@ -123,7 +124,7 @@ def _mseed_head(head: bytes) -> tuple[int | None, int]:
         return None, 0
     (npts,) = struct.unpack_from(f"{order}H", head, 30)
     (blockette,) = struct.unpack_from(f"{order}H", head, 46)
-    while 48 <= blockette <= _MSEED_HEAD - 8:
+    while 48 <= blockette <= MSEED_HEAD_BYTES - 8:
         kind, following = struct.unpack_from(f"{order}HH", head, blockette)
         if kind == 1000:
             exponent = head[blockette + 6]
