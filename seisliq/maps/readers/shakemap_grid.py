@@ -191,7 +191,10 @@ def _parse_numbers(raw: bytes, start: int, end: int, ncols: int, usecols: list[i
     if values is None:
         values = attempt(any_blanks)
     if values is None:  # not one node per line: parse the numbers as a flat stream (slower)
-        flat = np.fromstring(raw[start:end].decode("ascii"), sep=" ")
+        try:
+            flat = np.fromstring(raw[start:end].decode("ascii"), sep=" ")
+        except ValueError:
+            raise ValueError("grid_data holds a value that is not a number") from None
         if flat.size % ncols:
             raise ValueError(f"grid_data holds {flat.size} numbers, not a multiple of {ncols}")
         values = flat.reshape(-1, ncols)[:, usecols]
