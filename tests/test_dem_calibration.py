@@ -5,11 +5,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import dem_replay as replay
 import pytest
 
 from seisliq import theory
-from seisliq.dem import calibrate, threshold
-from seisliq.dem.scene import tiny_scene
+from seisliq.dem import calibrate
+from seisliq.dem.scene import load_scene, tiny_scene
 from seisliq.dem.threshold import Onset
 
 REPO_TABLE = Path(__file__).resolve().parents[1] / "dem" / "calibration.csv"
@@ -58,28 +59,99 @@ def test_calibrate_recovers_a_synthetic_material(monkeypatch, tmp_path):
         calibrate.soil_from_calibration(path, interparticle_friction=0.9)
 
 
-def test_threshold_is_used_by_calibrate():
-    assert calibrate.find_onset is threshold.find_onset
+def test_calibrate_searches_the_onsets_of_the_runs(monkeypatch, tmp_path):
+    """calibrate's onset searches are bisections of real sweeps: runs whose bed slips past
+    Γ* = 0.2 (dry) and 0.2 × 50/1050 (immersed), faked at the run level only, give back
+    Γ* within the search's rtol, and a run is asked for only inside the bracket."""
+    from seisliq.dem import sweep
+    from seisliq.dem.probes import SLIP_ONSET
+
+    asked = []
+
+    def fake_run(task):
+        gamma, freq, water = task["point"]
+        asked.append((water, gamma))
+        onset = 0.2 if water == "dry" else 0.2 * 50 / 1050
+        row = {c: "" for c in sweep.COLUMNS}
+        row.update(
+            scene="tiny", water=water, water_table_depth=0.0, gamma=gamma, frequency=freq,
+            duration=task["scene"]["shaking"]["duration"], scene_key=task["scene_key"],
+            error="", regime="rigid", sigma2_final=1.0, accel_std_g=0.0, porosity=0.19,
+            n_grains=52, steps=1, wall_s=0.0, stopped_early=False,
+            bed_slip=SLIP_ONSET * (2.0 if gamma > onset else 0.5),
+        )  # fmt: skip
+        return row
+
+    monkeypatch.setattr(sweep.runner, "run_point", fake_run)
+    monkeypatch.setattr(sweep.runner, "prepare_states", lambda *a, **k: {})
+    monkeypatch.setattr(calibrate, "_state_weight_ratio", lambda sc, wet, res, sd: 50 / 1050)
+    (row,) = calibrate.calibrate(
+        tiny_scene(), tmp_path / "runs.csv", seeds=(1,), dry_bracket=(0.1, 0.4),
+        sat_bracket=(0.005, 0.03), rtol=0.05, wet="immersed", wet_criterion="slip",
+        dry_criterion="slip",
+    )  # fmt: skip
+    assert row["gamma_l_dry"] == pytest.approx(0.2, rel=0.05)
+    assert row["gamma_l_sat"] == pytest.approx(0.2 * 50 / 1050, rel=0.05)
+    assert row["ratio"] == pytest.approx(50 / 1050, rel=0.1)
+    assert all(0.1 <= g <= 0.4 for w, g in asked if w == "dry")
+    assert row["runs"] == len(asked)
 
 
-def test_committed_calibration_table():
-    """The committed table (measured by `seisliq dem calibrate`, docs/dem_phase.md) is
-    consistent: μ_eff,sat = Γ_L,sat ρ_g/(ρ_g − ρ_w) and ratio = Γ_L,sat/Γ_L,dry."""
-    if not REPO_TABLE.is_file():
-        pytest.skip("dem/calibration.csv not generated yet")
-    rows = calibrate.read_calibration(REPO_TABLE)
-    for r in rows:
-        buoy = (r["rho_g"] - r["rho_w"]) / r["rho_g"]
-        assert r["mu_eff_sat"] == pytest.approx(r["gamma_l_sat"] / buoy, rel=1e-12)
-        assert r["ratio"] == pytest.approx(r["gamma_l_sat"] / r["gamma_l_dry"], rel=1e-12)
-        assert r["ratio_theory"] == pytest.approx(buoy, rel=1e-12)
-        assert r["mu_eff_err"] > 0
-    soil = calibrate.soil_from_calibration(REPO_TABLE)
-    assert 0 < soil.mu < 0.6  # global sliding friction below the interparticle 0.6 (sec 5.1)
-    wet = calibrate.soil_from_calibration(REPO_TABLE, estimate="saturated")
-    # through eq 1a the saturated onset gives back exactly Γ_L,sat
-    (sat,) = [r for r in rows if r["wet"] == "saturated"]
-    assert wet.gamma_l == pytest.approx(sat["gamma_l_sat"], rel=1e-12)
+#: the committed calibration rows and the arguments of the ``seisliq dem calibrate`` runs
+#: that measured them (docs/dem_phase.md): runs table stem, seeds, rtol, brackets, wet, rules
+CALIBRATIONS = {
+    "saturated": ("cal24_runs", tuple(range(1, 13)), 0.3, (0.01, 0.03), {}),
+    "immersed": (
+        "cal24imm_runs", (1, 2, 3, 4, 5, 6), 0.2, (0.005, 0.03),
+        {"wet": "immersed", "wet_criterion": "slip", "dry_criterion": "slip"},
+    ),
+    "immersed p=0.2": (
+        "cal24imm_runs", (1, 2), 0.2, (0.005, 0.03),
+        {"wet": "immersed", "wet_criterion": "slip", "dry_criterion": "slip",
+         "polydispersities": (0.2,)},
+    ),
+    "immersed mu=0.3": (
+        "cal24imm_runs", (1, 2), 0.2, (0.005, 0.03),
+        {"wet": "immersed", "wet_criterion": "slip", "dry_criterion": "slip",
+         "frictions": (0.3,)},
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(CALIBRATIONS))
+def test_committed_calibration_table(name, monkeypatch, tmp_path):
+    """Each row of the committed table (measured by `seisliq dem calibrate`,
+    docs/dem_phase.md) is measured again by today's calibrate over the committed runs (its
+    onset searches, their combination over packings and the errors; a run not in the tables
+    fails, :mod:`dem_replay`): the same numbers to 1e-12. The table is consistent:
+    μ_eff,sat = Γ_L,sat ρ_g/(ρ_g − ρ_w), ratio = Γ_L,sat/Γ_L,dry, and the Soil read from it
+    gives back Γ_L,sat through eq 1a."""
+    stem, seeds, rtol, sat_bracket, kw = CALIBRATIONS[name]
+    replay.forbid_simulation(monkeypatch)
+    runs = replay.runs_in(REPO_TABLE.parent / "results", tmp_path, f"{stem}_*.csv")
+    (row,) = calibrate.calibrate(
+        load_scene(REPO_TABLE.parent / "saturated.toml"), runs / f"{stem}.csv", seeds=seeds,
+        jobs=2, states_dir=REPO_TABLE.parent / "results" / "states", rtol=rtol,
+        dry_bracket=(0.1, 0.3), sat_bracket=sat_bracket, duration=2.0, **kw,
+    )  # fmt: skip
+    committed = calibrate.read_calibration(REPO_TABLE)
+    (ref,) = [
+        r
+        for r in committed
+        if (r["wet"], r["interparticle_friction"], r["polydispersity"], r["wet_frequency"])
+        == (row["wet"], row["interparticle_friction"], row["polydispersity"], 5.0)
+    ]
+    for col in ("gamma_l_dry", "gamma_l_sat", "mu_eff", "mu_eff_err", "ratio", "ratio_err"):
+        assert row[col] == pytest.approx(ref[col], rel=1e-12), col
+    for col in ("ratio_scene", "porosity", "runs", "n_grains"):
+        assert row[col] == pytest.approx(ref[col], rel=1e-12), col
+    buoy = (ref["rho_g"] - ref["rho_w"]) / ref["rho_g"]
+    assert ref["mu_eff_sat"] == pytest.approx(ref["gamma_l_sat"] / buoy, rel=1e-12)
+    assert ref["ratio"] == pytest.approx(ref["gamma_l_sat"] / ref["gamma_l_dry"], rel=1e-12)
+    assert 0 < ref["mu_eff"] < 0.6  # global sliding friction below the interparticle 0.6
+    if name == "saturated":
+        wet = calibrate.soil_from_calibration(REPO_TABLE, estimate="saturated")
+        assert wet.gamma_l == pytest.approx(ref["gamma_l_sat"], rel=1e-12)
 
 
 def test_calibration_rows_by_wet_condition(tmp_path):
@@ -173,3 +245,24 @@ def test_wet_onset_at_the_similar_frequency(monkeypatch, tmp_path):
     assert row["ratio"] == pytest.approx(0.048, rel=1e-9)
     with pytest.raises(ValueError, match="wet_frequency must be > 0"):
         calibrate.calibrate(base, tmp_path / "r.csv", wet_frequency=0.0)
+
+
+@pytest.mark.slow
+def test_a_committed_calibration_run_is_recomputed(tmp_path):
+    """One run of the committed calibration simulated again (1 878 grains, 2 s, the dry bed
+    of packing 1 at the top of the bracket, Γ = 0.3, from its committed state; minutes): its
+    bed slip is the committed row's within 3 s.d. of the 6 packings' at that Γ."""
+    from seisliq.dem import sweep
+
+    base = load_scene(REPO_TABLE.parent / "saturated.toml")
+    firsts = []
+    for seed in range(1, 7):
+        path = REPO_TABLE.parent / "results" / f"cal24imm_runs_mu0.6_p0.05_seed{seed}.csv"
+        (r,) = [r for r in sweep.read_results(path) if r["water"] == "dry" and r["gamma"] == 0.3]
+        firsts.append(r)
+    sc = base.replace(grains={"friction": 0.6, "polydispersity": 0.05}, numerics={"seed": 1})
+    states = REPO_TABLE.parent / "results" / "states"
+    new = replay.rerun(sc, "dry", 0.3, 5.0, 2.0, states, tmp_path)
+    tol = replay.ensemble_tolerance([r["bed_slip"] for r in firsts])
+    assert abs(new["bed_slip"] - firsts[0]["bed_slip"]) < tol
+    assert new["steps"] == firsts[0]["steps"]

@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -601,9 +600,30 @@ def test_cli_run_with_drag_prints_the_ratio_and_names_the_unstable_setting(tmp_p
 SWEEP = ROOT / "dem" / "results" / "fluid" / "sweep.csv"
 
 
-def _sweep():
-    with open(SWEEP, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+def _sweep_replay(monkeypatch, tmp_path, table: Path) -> list[dict]:
+    """The rows of a committed sweep table, each onset searched again by today's code over
+    its committed runs (Γ, bracket, runs and the mean water/grain velocity ratio, exactly)."""
+    fl = replay.study("fluid_limits", monkeypatch)
+    fs = replay.study("fluid_sweep", monkeypatch)
+    replay.forbid_simulation(monkeypatch)
+    settled = table.parent.name == "settled"
+    monkeypatch.setattr(fl, "OUT", tmp_path)
+    dest = replay.runs_in(table.parent, tmp_path / "settled" if settled else tmp_path)
+    monkeypatch.setitem(fl.DEST, "out", dest)
+
+    def onset(r):
+        cond = r["condition"]
+        new = fs.onset(float(r["frequency"]), cond[1:] if cond.startswith("x") else cond,
+                       int(r.get("seed") or 1))  # fmt: skip
+        ratio = r["fluid_grain_ratio"]
+        if ratio:
+            assert float(new["fluid_grain_ratio"]) == pytest.approx(float(ratio), rel=1e-12)
+        return {k: new[k] for k in ("gamma", "lo", "hi", "runs")}
+
+    return _replayed(replay.read_csv(table), onset)
+
+
+def _sweep(rows):
     out = []
     for f in sorted({float(r["frequency"]) for r in rows}):
         sub = [r for r in rows if float(r["frequency"]) == f]
@@ -614,26 +634,31 @@ def _sweep():
     return out
 
 
-@pytest.mark.skipif(not SWEEP.exists(), reason="dem/results/fluid/sweep.csv not committed")
-def test_sweep_water_velocity_follows_the_transfer_function():
+@pytest.fixture
+def sweep_rows(monkeypatch, tmp_path):
+    return _sweep(_sweep_replay(monkeypatch, tmp_path, SWEEP))
+
+
+def test_sweep_water_velocity_follows_the_transfer_function(sweep_rows):
     """In the shaken (not glued) bed below and near the onset, the water's lab-frame velocity
     over the grains' follows |1/(1 + i f/f_c)| from f/f_c = 0.01 to 100 at 2.5, 5 and 10 Hz
-    (within 0.07: the runs straddle the onset, where the skeleton slides a little)."""
-    pts = _sweep()
+    (within 0.07: the runs straddle the onset, where the skeleton slides a little); every
+    onset and its mean ratio searched again over the committed runs."""
+    pts = sweep_rows
     assert len(pts) >= 21
     for _f, x, _ratio, r in pts:
         h = abs(theory.fluid_transfer(x))
         assert abs(float(r["fluid_grain_ratio"]) - h) < 0.07, (x, r["fluid_grain_ratio"], h)
 
 
-@pytest.mark.skipif(not SWEEP.exists(), reason="dem/results/fluid/sweep.csv not committed")
-def test_sweep_onset_follows_the_closed_form():
-    """Γ_L(f/f_c)/Γ_L(no drag) at 5 and 10 Hz (one packing, 14 onsets of ≥ 6 runs each)
-    scatters about ``theory.gamma_l_drag`` by less than it does about the paper's constant
-    (no effect of the water's drag) or about the dragged limit alone, and rises with f/f_c.
-    The 2.5 Hz onsets are left out: runs of 1.2 s hold 2.5 cycles after the ramp, too few for
-    the bed-slip rule (they scatter by 0.4; docs/dem.md)."""
-    pts = [p for p in _sweep() if p[0] >= 5.0]
+def test_sweep_onset_follows_the_closed_form(sweep_rows):
+    """Γ_L(f/f_c)/Γ_L(no drag) at 5 and 10 Hz (one packing, 14 onsets of ≥ 6 runs each,
+    searched again over the committed runs) scatters about ``theory.gamma_l_drag`` by less
+    than it does about the paper's constant (no effect of the water's drag) or about the
+    dragged limit alone, and rises with f/f_c. The 2.5 Hz onsets are left out: runs of 1.2 s
+    hold 2.5 cycles after the ramp, too few for the bed-slip rule (they scatter by 0.4;
+    docs/dem.md)."""
+    pts = [p for p in sweep_rows if p[0] >= 5.0]
     x = np.array([p[1] for p in pts])
     measured = np.array([p[2] for p in pts])
     closed = theory.gamma_l_drag(1, RHO_G, 0.4, x) / theory.gamma_l(1, RHO_G)
@@ -652,15 +677,14 @@ def test_sweep_onset_follows_the_closed_form():
 SWEEP_SETTLED = ROOT / "dem" / "results" / "fluid" / "settled" / "sweep.csv"
 
 
-@pytest.mark.skipif(not SWEEP_SETTLED.exists(), reason="settled/sweep.csv not committed")
-def test_sweep_on_four_settled_packings_follows_the_closed_form():
+def test_sweep_on_four_settled_packings_follows_the_closed_form(monkeypatch, tmp_path):
     """5 Hz, four packings settled to 5e-8, 7 values of f/f_c each (28 onsets over their own
     packing's no-drag onset): the rms deviation from ``theory.gamma_l_drag`` (measured 0.096)
     is below half that from the paper's constant (0.245) and from the dragged limit (0.270);
     at f/f_c ≤ 0.1 the mean over packings is the dragged limit within 2 s.e., at f/f_c ≥ 3
-    the paper's ratio within 2 s.e."""
-    with open(SWEEP_SETTLED, newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if float(r["frequency"]) == 5.0]
+    the paper's ratio within 2 s.e. Every onset searched again over the committed runs."""
+    rows = _sweep_replay(monkeypatch, tmp_path, SWEEP_SETTLED)
+    rows = [r for r in rows if float(r["frequency"]) == 5.0]
     none = {int(r.get("seed") or 1): float(r["gamma"]) for r in rows if r["condition"] == "none"}
     pts = [
         (
