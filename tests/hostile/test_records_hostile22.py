@@ -467,3 +467,42 @@ def test_xml_entities_after_padding_are_refused_everywhere(tmp_path, capsys, whe
         assert "declares XML entities" in err
         assert wave.exists()
         assert not (tmp_path / "o.csv").exists()
+
+
+# ---------------------------------------------------------------- truncated headers (item 8)
+@pytest.mark.parametrize("keep", range(0, 18, 2))
+def test_a_knet_file_cut_in_its_header_is_reported(tmp_path, keep):
+    full = _knet(tmp_path / "full" / "f.EW").read_text().splitlines(keepends=True)
+    path = tmp_path / "cut" / "c.EW"
+    path.parent.mkdir()
+    path.write_text("".join(full[:keep]))
+    result = process_records([path], get_soil("clay"), memory=1 << 30)
+    why = _reasons(result).get("c.EW", "")
+    record(f"K-NET header cut after {keep} lines", bool(why))
+    assert result.accounted()
+    assert len(result.records) == 0
+    assert result.report["status"].tolist() == ["error"]
+    assert why.startswith(("not readable", "no trace", "no samples"))
+
+
+@pytest.mark.parametrize("cut", [1, 10, 47, 63, 64, 100, 4095, 4097, 8191])
+def test_a_mseed_file_cut_anywhere_is_sized_and_reported(tmp_path, cut):
+    (path,) = _write(tmp_path / "w", [_trace(npts=3000)])
+    tr = obspy.read(str(path))[0]
+    path.unlink()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tr.write(str(path), format="MSEED", reclen=4096, encoding="FLOAT32")
+    raw = path.read_bytes()
+    assert len(raw) == 3 * 4096  # 1010 float32 samples a record
+    path.write_bytes(raw[:cut])
+    # every record whose head is there counts (an upper bound: ObsPy drops a cut record)
+    heads = sum(k * 4096 + 64 <= cut for k in range(3))
+    assert header_samples(path, "MSEED") == (1010 * heads if heads else None)
+    result = process_records([path], get_soil("clay"), user_units=SI, memory=1 << 30)
+    record(f"MiniSEED cut at byte {cut}", result.accounted())
+    assert result.accounted()
+    if cut < 4096:
+        assert result.report["status"].tolist() == ["error"]
+    else:
+        assert "MiniSEED file cut short" in result.records["flags"].iloc[0]
