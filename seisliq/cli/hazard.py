@@ -14,8 +14,9 @@ The options become a :class:`seisliq.hazard.run.HazardRequest`; the library does
 from __future__ import annotations
 
 import argparse
+import math
 
-from ._args import nonempty, nonnegative, positive, positive_int
+from ._args import nonempty, nonnegative, positive, positive_int, size_bytes
 
 DEFAULT_NC = "seisliq_hazard.nc"
 DEFAULT_PNG = "seisliq_hazard.png"
@@ -67,23 +68,19 @@ def register(subparsers) -> None:
         help="ground-motion models (weights normalised) for every TRT; default: one per "
         "TRT (BooreEtAl2014, ParkerEtAl2020SInter/SSlab, Atkinson2008prime)",
     )
-    hz.add_argument(
-        "--truncation-level", type=nonnegative, default=3.0, help="sigma truncation (3)"
-    )
+    hz.add_argument("--truncation-level", type=nonnegative, help="sigma truncation (3)")
     hz.add_argument("--no-truncation", action="store_true", help="untruncated lognormal")
     hz.add_argument("--maximum-distance", type=positive, help="integration distance [km]")
     hz.add_argument("-T", "--investigation-time", type=positive, default=50.0, help="[yr] (50)")
     hz.add_argument("--mu-sigma-ln", type=nonnegative, default=0.25, help="sigma of ln mu")
-    hz.add_argument("--mu-branches", type=positive_int, default=7, help="friction branches (7)")
+    hz.add_argument("--mu-branches", type=positive_int, help="friction branches (7)")
     hz.add_argument("--no-prune", action="store_true", help="integrate every pair")
-    hz.add_argument(
-        "--paper-bias", choices=("keep", "remove"), default="keep", help="paper route's bias"
-    )
+    hz.add_argument("--paper-bias", choices=("keep", "remove"), help="paper route's bias (keep)")
     hz.add_argument(
         "--frequency-law",
         choices=("paper", "capped", "records"),
-        default="paper",
-        help="paper route: eq 7 as printed, continuous (capped), or fitted on records",
+        help="paper route: eq 7 as printed (paper, default), continuous (capped), or fitted "
+        "on records",
     )
     hz.add_argument(
         "--threshold",
@@ -101,6 +98,12 @@ def register(subparsers) -> None:
     out.add_argument("--plot", metavar="PNG", help="draw the return-period map (or curves)")
     out.add_argument("--no-plot", action="store_true", help="no PNG for the default run")
     out.add_argument("--tile-sites", type=positive_int, default=4096, help="sites per tile")
+    out.add_argument(
+        "--memory",
+        type=size_bytes,
+        help="memory budget, e.g. 2G (default: half the RAM, at most 4G): site lists, grids "
+        "and source models estimated past it are refused before they are built",
+    )
     out.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
     p.set_defaults(handler=run)
 
@@ -112,6 +115,8 @@ def _bbox(text: str):
 
 
 def _gmm(text: str | None):
+    """``--gmm NAME[:W],...``: hazardlib class names with optional weights (no TOML, no table
+    files: a model that needs arguments is refused by name)."""
     if text is None:
         return None
     out = {}
@@ -120,16 +125,65 @@ def _gmm(text: str | None):
         if not item:
             continue
         name, _, w = item.partition(":")
+        name = name.strip()
+        if not name.isidentifier() or not name.isascii():
+            raise ValueError(
+                f"--gmm: {name!r} is not a ground-motion model name: allowed hazardlib class "
+                "names (e.g. BooreEtAl2014), each with an optional :weight, separated by commas"
+            )
         try:
             weight = float(w) if w else 1.0
         except ValueError:
             raise ValueError(f"--gmm: weight of {name!r} is not a number: {w!r}") from None
-        if not weight >= 0:
-            raise ValueError(f"--gmm: weight of {name!r} must be >= 0, got {w}")
-        out[name.strip()] = weight
+        if not (weight >= 0 and math.isfinite(weight)):
+            raise ValueError(f"--gmm: weight of {name!r} must be finite and >= 0, got {w}")
+        if name in out:
+            raise ValueError(f"--gmm: {name} is named twice: give each model once")
+        out[name] = weight
     if not out:
         raise ValueError(f"--gmm must name one or more models, got {text!r}")
+    if not sum(out.values()) > 0:
+        raise ValueError(f"--gmm: the weights must not all be 0, got {text!r}")
     return {"*": out}
+
+
+def _contradictions(args) -> None:
+    """Options that contradict each other: ValueError naming them."""
+    given = {
+        "--truncation-level": args.truncation_level is not None,
+        "--gmm": args.gmm is not None,
+        "--paper-bias": args.paper_bias is not None,
+        "--frequency-law": args.frequency_law is not None,
+        "--mu-branches": args.mu_branches is not None,
+    }
+    pairs = []
+    if args.no_truncation and given["--truncation-level"]:
+        pairs.append(("--no-truncation", "--truncation-level", "untruncated or truncated"))
+    if args.route == "paper" and given["--gmm"]:
+        pairs.append(("--route paper", "--gmm", "the paper route uses no ground-motion model"))
+    for opt in ("--paper-bias", "--frequency-law"):
+        if args.route != "paper" and given[opt]:
+            pairs.append((opt, f"--route {args.route}", f"{opt} applies to --route paper only"))
+    if args.mu_sigma_ln == 0 and given["--mu-branches"] and args.mu_branches > 1:
+        pairs.append(("--mu-branches", "--mu-sigma-ln 0", "a certain mu has one branch"))
+    if args.plot is not None and args.no_plot:
+        pairs.append(("--plot", "--no-plot", "draw or do not draw"))
+    if args.sites is not None:
+        for opt, value in (
+            ("--bbox", args.bbox),
+            ("--res", args.res),
+            ("--water-table-depth", args.water_table_depth),
+            ("--layer-depth", args.layer_depth),
+            ("--vs30", args.vs30),
+            ("--water-table-depth-sd", args.water_table_depth_sd or None),
+            ("--layer-depth-sd", args.layer_depth_sd or None),
+            ("--no-land-mask", args.no_land_mask or None),
+        ):
+            if value is not None:
+                pairs.append(("--sites", opt, f"{opt} is a grid's; a site list has columns"))
+    if pairs:
+        a, b, why = pairs[0]
+        raise ValueError(f"{a} contradicts {b} ({why}): give one of them")
 
 
 def _disagg(text: str):
@@ -149,17 +203,19 @@ def request_from_args(args):
     from seisliq.hazard.integrate import HazardSettings
     from seisliq.hazard.run import HazardRequest
 
+    _contradictions(args)
+    truncation = 3.0 if args.truncation_level is None else args.truncation_level
     settings = HazardSettings(
         route=args.route,
         gmm=_gmm(args.gmm),
-        truncation_level=None if args.no_truncation else args.truncation_level,
+        truncation_level=None if args.no_truncation else truncation,
         maximum_distance_km=args.maximum_distance,
         investigation_time=args.investigation_time,
         mu_sigma_ln=args.mu_sigma_ln,
-        mu_branches=args.mu_branches,
+        mu_branches=7 if args.mu_branches is None else args.mu_branches,
         prune=not args.no_prune,
-        paper_bias=args.paper_bias,
-        frequency_law=args.frequency_law,
+        paper_bias=args.paper_bias or "keep",
+        frequency_law=args.frequency_law or "paper",
         threshold=args.threshold,
     )
     return HazardRequest(
@@ -180,6 +236,7 @@ def request_from_args(args):
         settings=settings,
         disagg=_disagg(args.disagg),
         tile_sites=args.tile_sites,
+        memory=args.memory,
     )
 
 
@@ -211,12 +268,12 @@ def run(args) -> int:
     if args.scheduler is not None:
         from distributed import Client
 
-        from .map import warn_if_remote
-
-        warn_if_remote(args.scheduler)
+        _warn_if_remote(args.scheduler)
         client = Client(args.scheduler)
     try:
-        result = run_hazard(req, checkpoint_for=output, client=client, progress=progress)
+        result = run_hazard(
+            req, checkpoint_for=output, client=client, progress=progress, notice=warn
+        )
     finally:
         if client is not None:
             client.close()
@@ -233,6 +290,27 @@ def run(args) -> int:
         save_figure(fig, plot)
         print(f"wrote {Path(plot).resolve()}")
     return 0
+
+
+def warn(text: str) -> None:
+    """A warning of this command on stderr (one line)."""
+    import sys
+
+    print(f"seisliq hazard: warning: {text}", file=sys.stderr)
+
+
+def _warn_if_remote(address: str) -> None:
+    """The scheduler warning of ``seisliq map`` (:func:`seisliq.cli.map.warn_if_remote`),
+    said by this command."""
+    from urllib.parse import urlparse
+
+    host = urlparse(address if "://" in address else f"tcp://{address}").hostname or ""
+    if host not in ("localhost", "127.0.0.1", "::1", "") and not host.startswith("127."):
+        warn(
+            f"--scheduler {address} is not on this machine: a dask scheduler and its workers "
+            "exchange pickled code and data; use only a cluster you trust (see docs/maps.md, "
+            "Security)"
+        )
 
 
 def summary(result) -> str:

@@ -135,25 +135,34 @@ def _hazardlib():
 
 def load_gmm(name: str):
     """A hazardlib ground-motion model instance by its class name; ValueError naming close
-    names when it does not exist, or when it has no PGA (PGV is optional)."""
+    names when it does not exist, when it is not a bare class name (hazardlib's TOML specs,
+    which can open table files by name, are refused), when it cannot be built without
+    arguments, or when it has no PGA (PGV is optional)."""
     valid = _hazardlib()
     from openquake.hazardlib.gsim.base import registry
 
     if not isinstance(name, str) or not name.strip():
         raise ValueError(f"gmm: a model name is needed, got {name!r}")
-    try:
-        gsim = valid.gsim(name.strip())
-    except TypeError as exc:  # a model that needs arguments (tables, branches)
+    name = name.strip()
+    if not (name.isidentifier() and name.isascii()):
         raise ValueError(
-            f"gmm: {name} needs arguments seisliq does not give it ({exc}); choose a model "
-            "that takes none"
-        ) from None
-    except (NameError, ValueError, KeyError) as exc:
+            f"gmm: {name!r} is not a ground-motion model name: allowed a hazardlib class name "
+            "(e.g. BooreEtAl2014), no parameters or table files"
+        )
+    if name not in registry:
         import difflib
 
         close = difflib.get_close_matches(name, list(registry), n=5, cutoff=0.6)
         hint = f"; close names: {', '.join(close)}" if close else ""
-        raise ValueError(f"gmm: unknown ground-motion model {name!r}{hint} ({exc})") from None
+        raise ValueError(f"gmm: unknown ground-motion model {name!r}{hint}")
+    try:
+        gsim = valid.gsim(name)
+    except Exception as exc:  # a model that needs arguments (tables, branches) or files
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        raise ValueError(
+            f"gmm: {name} cannot be built without arguments ({type(exc).__name__}: {text}); "
+            "choose a model that takes none"
+        ) from None
     imts = {i.__name__ for i in gsim.DEFINED_FOR_INTENSITY_MEASURE_TYPES}
     if "PGA" not in imts:
         raise ValueError(f"gmm: {name} does not predict PGA; choose a model that does")

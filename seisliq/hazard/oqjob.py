@@ -59,12 +59,42 @@ def _quiet():
         logging.disable(level)
 
 
+def _check_job_xml(job_ini: Path) -> None:
+    """Every XML file a job names (logic trees, source models, site models) through
+    :func:`seisliq._xml.check_xml` before the engine parses any of them."""
+    import configparser
+
+    from .._xml import check_xml
+
+    cp = configparser.ConfigParser(interpolation=None)
+    try:
+        cp.read(job_ini, encoding="utf-8")
+    except (configparser.Error, UnicodeError) as exc:
+        raise ValueError(f"{job_ini}: not a job file ({exc})") from None
+    for section in cp.sections():
+        for key, value in cp.items(section):
+            if not (key.endswith("_file") or key.endswith("_logic_tree")):
+                continue
+            for name in value.split():
+                p = job_ini.parent / name
+                if p.suffix.lower() == ".xml" and p.is_file():
+                    check_xml(p, f"{job_ini}: {key} {name}")
+                    if key == "source_model_logic_tree_file":
+                        text = p.read_text(encoding="utf-8", errors="replace")
+                        for f in re.findall(r"<uncertaintyModel>\s*([^<]+?)\s*</", text):
+                            for g in f.split():
+                                q = p.parent / g
+                                if q.suffix.lower() == ".xml" and q.is_file():
+                                    check_xml(q, f"{job_ini}: source model {g}")
+
+
 def from_job_ini(job_ini: str | os.PathLike) -> JobInputs:
     """The seisliq inputs of an engine job (module docstring)."""
     os.environ.setdefault("OQ_DISTRIBUTE", "no")
     from openquake.commonlib import readinput
 
     job_ini = Path(job_ini)
+    _check_job_xml(job_ini)
     with _quiet():
         oq = readinput.get_oqparam(str(job_ini))
         gsim_lt = readinput.get_gsim_lt(oq)

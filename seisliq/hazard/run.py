@@ -42,6 +42,8 @@ DEFAULT_BBOX = (137.0, 36.0, 141.0, 40.0)
 DEFAULT_RES = 0.2
 #: Sites per tile of a run.
 DEFAULT_TILE_SITES = 4096
+#: A run estimated to take longer than this says so before it starts [s].
+LONG_RUN_SECONDS = 600.0
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,10 @@ class HazardRequest:
     disagg : "max", "all", sequence of int or None  disaggregation sites: the site of
                                   largest rate, every site (lists up to 1000 sites), indices
     tile_sites : int              sites per tile
+    memory : int or None          memory budget [bytes] (default: half the RAM, at most 4 GiB,
+                                  :func:`seisliq.maps.budget.default_budget`): site lists,
+                                  grids and NRML models estimated past it are refused before
+                                  they are built (:mod:`seisliq.hazard.budget`)
     """
 
     source_model: str | None = None
@@ -85,10 +91,13 @@ class HazardRequest:
     quantiles: tuple = DEFAULT_QUANTILES
     disagg: object = "max"
     tile_sites: int = DEFAULT_TILE_SITES
+    memory: int | None = None
 
     def key(self) -> dict:
-        """What makes two runs the same (the checkpoint's identity)."""
+        """What makes two runs the same (the checkpoint's identity; the memory budget does
+        not change a result)."""
         d = dataclasses.asdict(self)
+        d.pop("memory")
         d["settings"] = {
             k: v for k, v in dataclasses.asdict(self.settings).items() if k != "extra"
         }
@@ -138,9 +147,11 @@ def build_sites(req: HazardRequest) -> Sites:
     if req.sites is not None:
         if req.bbox is not None or req.res is not None:
             raise ValueError("give a site list or --bbox/--res, not both")
-        sites = Sites.from_csv(req.sites, soil=req.soil)
+        sites = Sites.from_csv(req.sites, soil=req.soil, memory=req.memory)
         return sites
+    from ..maps.budget import default_budget, format_bytes
     from ..maps.geo import Grid
+    from .budget import BASE_BYTES, SITE_BYTES
 
     bbox = DEFAULT_BBOX if req.bbox is None else req.bbox
     res = DEFAULT_RES if req.res is None else req.res
@@ -149,6 +160,14 @@ def build_sites(req: HazardRequest) -> Sites:
         raise ValueError(
             f"--bbox/--res: {grid.size} cells; at most 4e6 per run (split the box or coarsen "
             "--res)"
+        )
+    budget = default_budget() if req.memory is None else int(req.memory)
+    need = BASE_BYTES + SITE_BYTES * grid.size
+    if need > budget:
+        raise ValueError(
+            f"--bbox/--res: {grid.size:,} sites need about {format_bytes(need)} of memory, "
+            f"more than the budget of {format_bytes(budget)}: split the box, coarsen --res "
+            "or give a larger --memory"
         )
     return Sites.from_grid(
         grid,
@@ -165,11 +184,15 @@ def build_sites(req: HazardRequest) -> Sites:
 def build_model(req: HazardRequest, sites: Sites) -> SourceModel:
     """The request's source model (the embedded one restricted to the sites' reach)."""
     if req.source_model is not None:
+        from .budget import Budget
+
+        n = int(np.count_nonzero(sites.computed)) or len(sites)
         return read_nrml(
             req.source_model,
             rupture_mesh_spacing=req.rupture_mesh_spacing,
             width_of_mfd_bin=req.width_of_mfd_bin,
             area_source_discretization=req.area_source_discretization,
+            budget=Budget(req.memory, n, req.tile_sites, req.settings.block),
         )
     lon = sites.lon[sites.computed] if sites.computed.any() else sites.lon
     lat = sites.lat[sites.computed] if sites.computed.any() else sites.lat
@@ -220,6 +243,7 @@ def run_hazard(
     client=None,
     window: int = 4,
     progress=None,
+    notice=None,
 ) -> HazardResult:
     """Run a hazard request (module docstring).
 
@@ -231,6 +255,8 @@ def run_hazard(
     client : dask.distributed.Client, optional  compute tiles on its workers
     window : int                      tiles in flight on the client
     progress : callable, optional     called with (tiles done, tiles) after each tile
+    notice : callable, optional       called with a sentence when the run is estimated to
+                                      take longer than :data:`LONG_RUN_SECONDS`
     """
     from .integrate import resolve_gmms, site_thresholds
 
@@ -238,6 +264,13 @@ def run_hazard(
     settings = req.settings
     sites = build_sites(req)
     model = build_model(req, sites)
+    est = model.estimate
+    if notice is not None and est is not None and est.seconds > LONG_RUN_SECONDS:
+        notice(
+            f"{est.ruptures:,} ruptures on {est.sites:,} sites: up to about "
+            f"{est.seconds / 60:.3g} min (before the integration distance cuts pairs; a "
+            "coarser --rupture-mesh-spacing or --area-source-discretization is faster)"
+        )
     if settings.route == "gmm":
         gmms = resolve_gmms(settings, model)
         from .integrate import check_magnitudes

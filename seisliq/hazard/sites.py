@@ -240,12 +240,30 @@ class Sites:
         )
 
     @classmethod
-    def from_csv(cls, path: str | os.PathLike, soil: str | None = None) -> Sites:
+    def from_csv(
+        cls, path: str | os.PathLike, soil: str | None = None, *, memory: int | None = None
+    ) -> Sites:
         """Sites of a CSV file (module docstring); ``soil`` names a preset whose μ, ρ_g and H
-        fill the columns the file lacks (never blank cells)."""
+        fill the columns the file lacks (never blank cells). A file too large to read within
+        ``memory`` [bytes] (default: :func:`seisliq.maps.budget.default_budget`) is refused
+        before it is read; so is a repeated column."""
+        from ..maps.budget import default_budget, format_bytes
         from ..maps.probabilistic import DEFAULT_VS30
+        from .budget import BASE_BYTES, CSV_BYTES_PER_BYTE
 
         path = Path(path)
+        try:
+            size = path.stat().st_size
+        except OSError as exc:
+            raise ValueError(f"sites {path}: cannot read ({exc})") from None
+        budget = default_budget() if memory is None else int(memory)
+        need = BASE_BYTES + CSV_BYTES_PER_BYTE * size
+        if need > budget:
+            raise ValueError(
+                f"sites {path}: a site list of {format_bytes(size)} needs about "
+                f"{format_bytes(need)} of memory to read, more than the budget of "
+                f"{format_bytes(budget)}: split the list, or give a larger --memory"
+            )
         try:
             with path.open(newline="", encoding="utf-8") as fh:
                 lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
@@ -253,6 +271,12 @@ class Sites:
             raise ValueError(f"sites {path}: cannot read ({exc})") from None
         reader = csv.DictReader(lines)
         columns = [c.strip() for c in (reader.fieldnames or [])]
+        repeated = sorted({c for c in columns if c and columns.count(c) > 1})
+        if repeated:
+            raise ValueError(
+                f"sites {path}: column {repeated[0]!r} appears {columns.count(repeated[0])} "
+                "times in the header: give each column once"
+            )
         reader.fieldnames = columns
         rows = list(reader)
         if not rows:

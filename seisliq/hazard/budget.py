@@ -1,0 +1,448 @@
+r"""Memory and time of a hazard run, estimated from the NRML before anything is built.
+
+An area source becomes ``area / spacing²`` point sources when it is split; a fault with a fine
+``rupture_mesh_spacing`` has a mesh of ``(L/s)(W/s)`` points and, per magnitude, one floating
+rupture per position of a rupture of the magnitude-scaling relation's area, each holding its
+own copy of its part of the mesh. :func:`nrml_sizes` counts these from the parsed NRML nodes
+(before hazardlib converts them: kite, characteristic and non-parametric surfaces are meshed
+at conversion), and :meth:`Budget.check` refuses a run whose estimate exceeds the memory
+budget, with the estimate in the message.
+
+The per-item constants are upper bounds of measurements on seisliq's test model (hazardlib
+3.26, CPython 3.11, x86-64): RSS after importing seisliq and hazardlib 455 MB; 1.23 kB per
+point source split from an area source (147 870 of them: +174 MB); 19 kB per simple-fault
+rupture of about 800 mesh points (24 B a point, lon/lat/depth float64, and about 1 kB of
+objects); 64-99 B per rupture-site context row held by hazardlib (a 60-byte record), which
+seisliq concatenates, sorts and evaluates (means and σ per model) in blocks; 2.3 µs per pair
+of a 5-km complex fault, 31 µs per pair of 1-km simple-fault ruptures of ~200 points.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "BASE_BYTES",
+    "Budget",
+    "Estimate",
+    "SourceSize",
+    "nrml_sizes",
+]
+
+#: Interpreter, seisliq and hazardlib [bytes] (455 MB measured).
+BASE_BYTES = 512 << 20
+#: One point source split from an area or multi-point source [bytes] (1.23 kB measured).
+POINT_SOURCE_BYTES = 1536
+#: One fault rupture object, without its mesh [bytes].
+RUPTURE_BYTES = 1024
+#: One point of a fault or rupture mesh: longitude, latitude, depth as float64 [bytes].
+MESH_POINT_BYTES = 24
+#: One rupture-site pair in memory: hazardlib's context row and seisliq's copies [bytes].
+PAIR_BYTES = 500
+#: One site: its soil, thresholds, rates per branch and products [bytes].
+SITE_BYTES = 1024
+#: Peak memory of reading a CSV site list per byte of the file [bytes] (26 measured on a
+#: 10 MB list of 200 000 sites: lines, rows as dicts of strings, the arrays).
+CSV_BYTES_PER_BYTE = 32
+#: Time per rupture-site pair, and per pair and rupture mesh point [s].
+SECONDS_PER_PAIR = 2.5e-6
+SECONDS_PER_PAIR_POINT = 1.5e-7
+#: Largest magnitude span an MFD of unknown kind is assumed to cover (M 0-10).
+_MAG_SPAN = 10.0
+
+
+@dataclass(frozen=True)
+class SourceSize:
+    """What one source becomes in memory.
+
+    Attributes
+    ----------
+    source_id : str
+    kind : str                  the NRML tag (``areaSource``, ``simpleFaultSource``...)
+    points : int                point sources after splitting (0 for faults)
+    ruptures : int              ruptures of the source
+    split_ruptures : int        ruptures of its largest split part (one point source; a
+                                fault is its own part): they meet the sites at once
+    mesh_points : int           points of the fault's mesh (0 for point sources)
+    rupture_points : int        Σ over its ruptures of their mesh points
+    """
+
+    source_id: str
+    kind: str
+    points: int = 0
+    ruptures: int = 0
+    split_ruptures: int = 0
+    mesh_points: int = 0
+    rupture_points: int = 0
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The estimate of a run: peak memory [bytes], time [s] and what they count."""
+
+    bytes: float
+    seconds: float
+    ruptures: int
+    sites: int
+    largest: SourceSize | None
+    driver: str  #: the term that takes the most: "point sources", "fault ruptures", "pairs"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A memory budget and the sites a model will meet.
+
+    Attributes
+    ----------
+    memory : int or None   [bytes]; None: :func:`seisliq.maps.budget.default_budget`
+    sites : int            sites of the run
+    tile_sites : int       sites per tile (the sites one source meets at once)
+    block : int            pairs per ground-motion call
+    """
+
+    memory: int | None = None
+    sites: int = 1
+    tile_sites: int = 4096
+    block: int = 1 << 17
+
+    def limit(self) -> int:
+        from ..maps.budget import default_budget
+
+        return int(self.memory) if self.memory is not None else default_budget()
+
+    def estimate(self, sizes: list[SourceSize]) -> Estimate:
+        """Peak memory and time of a run of these sources on :attr:`sites` sites."""
+        per_tile = max(1, min(self.sites, self.tile_sites))
+        points = sum(s.points for s in sizes) * POINT_SOURCE_BYTES
+        ruptures = sum(s.ruptures for s in sizes)
+        fault, pairs, largest = 0.0, 0.0, None
+        for s in sizes:
+            f = (s.ruptures if s.points == 0 else 0) * RUPTURE_BYTES
+            f += (s.rupture_points + s.mesh_points) * MESH_POINT_BYTES
+            p = s.split_ruptures * per_tile * PAIR_BYTES
+            if largest is None or f + p > fault + pairs:
+                largest = s
+            fault, pairs = max(fault, f), max(pairs, p)
+        pairs += min(self.block, ruptures * per_tile) * PAIR_BYTES
+        sites = self.sites * SITE_BYTES
+        terms = {"point sources": points, "fault ruptures": fault, "pairs": pairs}
+        driver = max(terms, key=terms.get)
+        seconds = sum(
+            (s.ruptures * SECONDS_PER_PAIR + s.rupture_points * SECONDS_PER_PAIR_POINT)
+            * self.sites
+            for s in sizes
+        )
+        return Estimate(
+            BASE_BYTES + points + fault + pairs + sites, seconds, ruptures, self.sites,
+            largest, driver,
+        )  # fmt: skip
+
+    def check(self, sizes: list[SourceSize], what: str) -> Estimate:
+        """The estimate, or ValueError naming ``what``, the estimate and what to change."""
+        from ..maps.budget import format_bytes
+
+        est = self.estimate(sizes)
+        limit = self.limit()
+        if est.bytes > limit:
+            big = est.largest
+            advice = {
+                "point sources": "a coarser --area-source-discretization",
+                "fault ruptures": "a coarser --rupture-mesh-spacing",
+                "pairs": "fewer --tile-sites or a coarser --rupture-mesh-spacing",
+            }[est.driver]
+            where = ""
+            if big is not None:
+                where = (
+                    f"; largest source {big.source_id!r}: {big.ruptures:,} ruptures"
+                    + (f", {big.points:,} point sources" if big.points else "")
+                    + (f", {big.rupture_points:,} rupture mesh points" if big.mesh_points else "")
+                )
+            raise ValueError(
+                f"{what}: about {format_bytes(est.bytes)} of memory for {est.ruptures:,} "
+                f"ruptures on {est.sites:,} site(s) (mostly {est.driver}{where}), more than "
+                f"the budget of {format_bytes(limit)}: use {advice}, or a larger --memory"
+            )
+        return est
+
+
+# ------------------------------------------------------------------------ NRML node sizes
+def _tag(node) -> str:
+    t = node.tag
+    return t.rsplit("}", 1)[-1] if isinstance(t, str) else ""
+
+
+def _find(node, tag: str):
+    for child in node:
+        if _tag(child) == tag:
+            return child
+    for child in node:
+        found = _find(child, tag)
+        if found is not None:
+            return found
+    return None
+
+
+def _findall(node, tag: str) -> list:
+    out = []
+    for child in node:
+        if _tag(child) == tag:
+            out.append(child)
+        else:
+            out += _findall(child, tag)
+    return out
+
+
+def _floats(node) -> np.ndarray:
+    if node is None or node.text is None:
+        return np.zeros(0)
+    text = node.text
+    if isinstance(text, str):
+        text = text.split()
+    try:
+        return np.asarray([float(v) for v in np.ravel(np.asarray(text, dtype=object))])
+    except (TypeError, ValueError):
+        return np.zeros(0)
+
+
+def _value(node, tag: str, default: float) -> float:
+    child = _find(node, tag)
+    try:
+        v = float(child.text)
+    except (AttributeError, TypeError, ValueError):
+        return default
+    return v if math.isfinite(v) else default
+
+
+def _line_km(lon, lat, depth=None) -> float:
+    """Length [km] of a polyline (3-D when depths are given)."""
+    from ..geo import epicentral_km
+
+    lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
+    if lon.size < 2:
+        return 0.0
+    h = np.asarray(epicentral_km(lat[:-1], lon[:-1], lat[1:], lon[1:]))
+    if depth is not None:
+        h = np.hypot(h, np.diff(np.asarray(depth, dtype=float)))
+    return float(np.nansum(h))
+
+
+def _polygon_km2(lon, lat) -> float:
+    """Area [km²] of a lon/lat polygon: the shoelace formula in the sinusoidal projection
+    (equal-area), longitudes unwrapped across the antimeridian."""
+    lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
+    if lon.size < 3:
+        return 0.0
+    dlon = (lon - lon[0] + 180.0) % 360.0 - 180.0
+    km = 6371.0 * math.pi / 180.0
+    x = dlon * np.cos(np.radians(lat)) * km
+    y = lat * km
+    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2.0)
+
+
+def _magnitudes(src, width: float) -> np.ndarray:
+    """Magnitude bins of a source node's MFD."""
+    for child in src:
+        tag = _tag(child)
+        if not tag.endswith("MFD"):
+            continue
+        a = child.attrib
+        try:
+            if tag == "incrementalMFD":
+                n = _floats(_find(child, "occurRates")).size
+                return float(a["minMag"]) + float(a["binWidth"]) * np.arange(max(n, 1))
+            if tag == "arbitraryMFD":
+                return _floats(_find(child, "magnitudes"))
+            lo = float(a["minMag"])
+            hi = float(a["maxMag"]) if "maxMag" in a else float(a.get("characteristicMag", lo))
+            hi += 0.25 if "characteristicMag" in a else 0.0
+            w = float(a.get("binWidth", width))
+        except (KeyError, TypeError, ValueError):
+            break
+        n = round((hi - lo) / w) if w > 0 and math.isfinite(hi - lo) else 0
+        n = int(min(max(n, 1), _MAG_SPAN / max(w, 1e-3) + 1))
+        return lo + w / 2 + w * np.arange(n)
+    n = int(_MAG_SPAN / max(width, 1e-3))
+    return np.full(n, 6.5)
+
+
+def _areas(src, mags: np.ndarray) -> np.ndarray:
+    """Median rupture areas [km²] of the source's magnitude-scaling relation (WC1994's when
+    the node does not give one)."""
+    msr = getattr(_find(src, "magScaleRel"), "text", None)
+    rake = _value(src, "rake", 0.0)
+    if not hasattr(msr, "get_median_area"):
+        from openquake.hazardlib.scalerel import WC1994
+
+        msr = WC1994()
+    out = []
+    for m in mags:
+        try:
+            out.append(float(msr.get_median_area(float(m), rake)))
+        except (ValueError, TypeError, OverflowError, ZeroDivisionError):
+            out.append(1.0)
+    return np.nan_to_num(np.asarray(out, dtype=float), nan=1.0, posinf=1e12)
+
+
+def _fault_ruptures(length, width, s, mags, areas, aspect) -> tuple[int, int, int]:
+    """(mesh points, ruptures, Σ rupture mesh points) of floating ruptures on an L × W fault
+    meshed at ``s`` km (hazardlib's enumeration: one rupture per position)."""
+    nl = int(min(round(length / s), 1e12)) + 1
+    nw = int(min(round(width / s), 1e12)) + 1
+    ruptures = points = 0
+    for area in areas:
+        rl = math.sqrt(area * aspect)
+        rw = area / rl if rl > 0 else 0.0
+        if rw > width:
+            rw = width
+            rl = area / width if width > 0 else length
+        rl = min(rl, length)
+        cl = min(nl, round(rl / s) + 1)
+        cw = min(nw, round(rw / s) + 1)
+        pos = (nl - cl + 1) * (nw - cw + 1)
+        ruptures += pos
+        points += pos * cl * cw
+    return nl * nw, ruptures, points
+
+
+def _surface(node, s: float):
+    """(L, W) [km] of a surface node (simple or complex fault geometry, kite profiles, a
+    planar surface), or None."""
+    tag = _tag(node)
+    if tag == "simpleFaultGeometry":
+        xy = _floats(_find(node, "posList")).reshape(-1, 2)
+        dip = _value(node, "dip", 90.0)
+        usd = _value(node, "upperSeismoDepth", 0.0)
+        lsd = _value(node, "lowerSeismoDepth", usd)
+        sin = math.sin(math.radians(dip)) if 0 < dip <= 90 else 1.0
+        return _line_km(xy[:, 0], xy[:, 1]), max(lsd - usd, 0.0) / sin
+    if tag == "complexFaultGeometry":
+        edges = [_floats(e).reshape(-1, 3) for e in _findall(node, "posList")]
+        edges = [e for e in edges if len(e)]
+        if len(edges) < 2:
+            return None
+        length = max(_line_km(e[:, 0], e[:, 1]) for e in edges)
+        width = 0.0
+        for a, b in itertools.pairwise(edges):
+            ends = [_line_km([a[i, 0], b[j, 0]], [a[i, 1], b[j, 1]], [a[i, 2], b[j, 2]])
+                    for i, j in ((0, 0), (-1, -1))]  # fmt: skip
+            width += max(ends)
+        return length, width
+    if tag in ("kiteSurface", "kiteFaultGeometry"):
+        profiles = [_floats(p).reshape(-1, 3) for p in _findall(node, "posList")]
+        profiles = [p for p in profiles if len(p)]
+        if not profiles:
+            return None
+        width = max(_line_km(p[:, 0], p[:, 1], p[:, 2]) for p in profiles)
+        tops = np.array([p[0] for p in profiles])
+        return _line_km(tops[:, 0], tops[:, 1], tops[:, 2]), width
+    if tag == "planarSurface":
+        corners = [_find(node, t) for t in ("topLeft", "topRight", "bottomLeft")]
+        try:
+            c = [(float(x["lon"]), float(x["lat"]), float(x["depth"])) for x in
+                 (k.attrib for k in corners)]  # fmt: skip
+        except (AttributeError, KeyError, TypeError, ValueError):
+            return None
+        length = _line_km([c[0][0], c[1][0]], [c[0][1], c[1][1]])
+        return length, _line_km([c[0][0], c[2][0]], [c[0][1], c[2][1]], [c[0][2], c[2][2]])
+    return None
+
+
+_SURFACES = ("simpleFaultGeometry", "complexFaultGeometry", "kiteSurface",
+             "kiteFaultGeometry", "planarSurface")  # fmt: skip
+
+
+def _surfaces(node) -> list:
+    if _tag(node) in _SURFACES:
+        return [node]
+    out = []
+    for child in node:
+        out += _surfaces(child)
+    return out
+
+
+def _size(src, *, mesh: float, complex_mesh: float, width: float, area: float | None):
+    tag = _tag(src)
+    sid = str(src.attrib.get("id", "?"))
+    if tag == "nonParametricSeismicSource":
+        rups = _findall(src, "singlePlaneRupture") + _findall(src, "multiPlanesRupture")
+        rups += _findall(src, "simpleFaultRupture") + _findall(src, "complexFaultRupture")
+        rups += _findall(src, "griddedRupture") + _findall(src, "kiteFaultRupture")
+        pts = 0
+        for r in rups:
+            for surf in _surfaces(r):
+                lw = _surface(surf, mesh)
+                if lw is not None:
+                    s = complex_mesh if _tag(surf) == "complexFaultGeometry" else mesh
+                    pts += (int(lw[0] / s) + 1) * (int(lw[1] / s) + 1)
+        n = max(len(rups), 1)
+        return SourceSize(sid, tag, 0, n, n, pts, pts)
+    mags = _magnitudes(src, width)
+    nmag = max(mags.size, 1)
+    planes = max(len(_findall(src, "nodalPlane")), 1)
+    hypos = max(len(_findall(src, "hypoDepth")), 1)
+    per_point = nmag * planes * hypos
+    if tag == "areaSource":
+        xy = _floats(_find(src, "posList")).reshape(-1, 2)
+        d = area if area is not None else 10.0
+        n = int(min(_polygon_km2(xy[:, 0], xy[:, 1]) / (d * d), 1e15)) + 1
+        return SourceSize(sid, tag, n, n * per_point, per_point)
+    if tag == "multiPointSource":
+        n = max(_floats(_find(src, "posList")).size // 2, 1)
+        return SourceSize(sid, tag, n, n * per_point, per_point)
+    if tag == "pointSource":
+        return SourceSize(sid, tag, 1, per_point, per_point)
+    surfaces = _surfaces(src)
+    if not surfaces:
+        return SourceSize(sid, tag, 0, nmag, nmag)
+    s = complex_mesh if tag == "complexFaultSource" else mesh
+    aspect = _value(src, "ruptAspectRatio", 1.0)
+    aspect = aspect if aspect > 0 else 1.0
+    mesh_pts = ruptures = rup_pts = 0
+    for surf in surfaces:
+        lw = _surface(surf, s)
+        if lw is None:
+            continue
+        if tag == "characteristicFaultSource":  # one rupture per magnitude: the whole surface
+            pts = (int(lw[0] / s) + 1) * (int(lw[1] / s) + 1)
+            mesh_pts += pts
+            ruptures, rup_pts = nmag, rup_pts + nmag * pts
+            continue
+        m, r, p = _fault_ruptures(lw[0], lw[1], s, mags, _areas(src, mags), aspect)
+        mesh_pts, ruptures, rup_pts = mesh_pts + m, ruptures + r, rup_pts + p
+    ruptures = max(ruptures, 1)
+    return SourceSize(sid, tag, 0, ruptures, ruptures, mesh_pts, rup_pts)
+
+
+def nrml_sizes(
+    root,
+    *,
+    rupture_mesh_spacing: float,
+    complex_fault_mesh_spacing: float | None,
+    width_of_mfd_bin: float,
+    area_source_discretization: float | None,
+) -> list[SourceSize]:
+    """The size of every source of a parsed NRML source model (``openquake.hazardlib.nrml.
+    read``'s node), from its geometry and the discretisation (module docstring)."""
+    out = []
+
+    def walk(node):
+        for child in node:
+            if _tag(child).endswith("Source"):
+                out.append(
+                    _size(
+                        child,
+                        mesh=rupture_mesh_spacing,
+                        complex_mesh=complex_fault_mesh_spacing or rupture_mesh_spacing,
+                        width=width_of_mfd_bin,
+                        area=area_source_discretization,
+                    )
+                )
+            else:
+                walk(child)
+
+    walk(root)
+    return out
