@@ -172,3 +172,44 @@ def test_dry_columns_cannot_liquefy():
     )[0]
     wet = (ndtr(0.5) - ndtr(-4.5)) / (1 - ndtr(-4.5))
     assert p == pytest.approx(wet, rel=1e-6)  # Γ̂ = 20: every wet contact slides
+
+
+# ----------------------------------------------------------- issue 22: the API's edges
+def test_unknown_depths_give_nan_whatever_their_distribution():
+    # a NaN water-table or layer depth is unknown, not a dry column (p was 0 before)
+    for L in (np.array([np.nan, 1.0]), TruncatedNormal(np.array([np.nan, 1.0]), 0.5)):
+        p = liquefaction_probability(0.3, 0.5, mu=0.5, rho_g=2650.0, water_table_depth=L)
+        assert np.isnan(p[0])
+        assert 0.0 < p[1] < 1.0
+    p = liquefaction_probability(
+        0.3, 0.5, mu=0.5, rho_g=2650.0, water_table_depth=2.0, layer_depth=np.array([np.nan, 5])
+    )
+    assert np.isnan(p[0])
+    # saturated to the surface (L = 0) with an unknown H: still unknown, not 0
+    wet = liquefaction_probability(0.3, 0.5, mu=0.2, rho_g=2650.0, layer_depth=np.nan)
+    assert np.isnan(wet[0])
+
+
+def test_shape_is_kept_and_equals_the_flat_cells():
+    gamma = np.linspace(0.05, 0.5, 6).reshape(2, 3)
+    rho = np.array([2650.0, 2000.0, 1500.0])  # per column, broadcast over the rows
+    p = liquefaction_probability(gamma, 0.5, mu=LogNormal(0.5, 0.25), rho_g=rho)
+    assert p.shape == (2, 3)
+    flat = liquefaction_probability(
+        gamma.ravel(), 0.5, mu=LogNormal(0.5, 0.25), rho_g=np.tile(rho, 2)
+    )
+    assert_allclose(p.ravel(), flat, rtol=0, atol=0)
+
+
+def test_sigma_and_weights_are_refused_consistently():
+    with pytest.raises(ValueError, match="gamma_sigma_ln out of domain"):
+        liquefaction_probability(0.3, -0.5, mu=0.5, rho_g=2650.0)
+    with pytest.raises(ValueError, match="sigma_ln out of domain"):
+        exceedance(0.0, -0.5, 0.0)
+    # sigma 0 with an uncertain mu is a shaking known exactly: p = P(mu < Γ/A)
+    p = liquefaction_probability(0.3, 0.0, mu=LogNormal(0.2, 0.25), rho_g=2650.0)
+    assert_allclose(p, ndtr((np.log(0.3) - np.log(CLAY_GL)) / 0.25), rtol=1e-9)
+    with pytest.raises(ValueError, match="gamma_sigma_ln"):  # nothing uncertain at all
+        liquefaction_probability(0.3, 0.0, mu=0.5, rho_g=2650.0)
+    with pytest.raises(ValueError, match="sum to <= 1"):
+        exceedance(0.0, 0.5, [0.0, 0.0], [0.6, 0.6])  # was clipped to 1

@@ -56,7 +56,7 @@ def shakemap_shaking(
     Shaking with route "shakemap", of shape (nlat, nlon) raveled (row-major: lat, then lon).
     """
     from ..maps.geo import bilinear
-    from ..maps.readers.shakemap_grid import ShakeMapGrid, read_shakemap
+    from ..maps.readers.shakemap_grid import ShakeMapGrid, _check_values, read_shakemap
 
     sm = grid_xml if isinstance(grid_xml, ShakeMapGrid) else read_shakemap(grid_xml, memory=memory)
     unc = None
@@ -80,6 +80,9 @@ def shakemap_shaking(
             "the shakemap route needs the uncertainty of ln PGA: give the event's "
             f"uncertainty.xml ({where} no STDPGA field)"
         )
+    for grid, name in ((sm, "PGA"), (sm, "PGV"), (source_sigma, "STDPGA"), (unc, "STDPGV")):
+        if grid is not None and name in grid.fields:  # grids built in memory skip the reader
+            _check_values(grid.name, name, grid.fields[name], grid.lon, grid.lat)
     tx = sm.lon if lon is None else np.asarray(lon, dtype=float)
     ty = sm.lat if lat is None else np.asarray(lat, dtype=float)
 
