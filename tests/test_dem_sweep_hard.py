@@ -48,27 +48,46 @@ def _stable(r, scene, engine):
     assert np.all(np.isfinite(engine.position))
 
 
+#: packings of the ensemble of each hard case
+SEEDS = (1, 2, 3, 4, 5)
+
+
 @pytest.mark.parametrize(
-    ("kw", "regime"),
+    ("kw", "mean", "sd"),
     [
         # Γ = 10 at 50 Hz: velocity amplitude Γg/ω = 0.31 m/s, impacts overlap ~2 % of r
-        ({"gamma": 10.0, "f": 50.0, "dur": 0.2}, "rigid"),
+        ({"gamma": 10.0, "f": 50.0, "dur": 0.2}, 1.004, 0.222),
         # the paper's intruder (6 d) and a 10 d one, saturated, Γ = 0.2
-        ({"width": 0.06, "idia": 0.024, "water": "saturated", "gamma": 0.2, "dur": 0.4}, "HL"),
+        (
+            {"width": 0.06, "idia": 0.024, "water": "saturated", "gamma": 0.2, "dur": 0.4},
+            0.966,
+            0.079,
+        ),
         (
             {"width": 0.09, "idia": 0.04, "water": "saturated", "gamma": 0.2, "fill": 0.02},
-            "rigid",
+            0.962,
+            0.067,
         ),
         # neutrally buoyant intruder (ρ_B = ρ_w) in a saturated bed: V_imISO = V ρ_B/ρ_eff
-        ({"irho": 1000.0, "water": "saturated", "gamma": 0.2, "dur": 0.4}, "GEL"),
+        ({"irho": 1000.0, "water": "saturated", "gamma": 0.2, "dur": 0.4}, 0.817, 0.274),
     ],
 )
-def test_hard_case_runs_stably(kw, regime):
-    sc = _scene(**kw)
-    e = prepare(sc)
-    r = shake(sc, e)
-    _stable(r, sc, e)
-    assert r["regime"] == regime
+def test_hard_case_runs_stably(kw, mean, sd):
+    """Every one of 5 packings runs stably and ends in a section-6 regime (rigid, HL or GEL:
+    Σ2 and the acceleration std defined); the mean Σ2_final of the 5 lies within 3 s.e.
+    (3 sd/√5) of the mean over 7 packings (``mean`` ± ``sd``, measured on seeds 1-7). One
+    packing's regime is a chaotic draw (measured over 7: the paper's intruder HL once,
+    rigid 6 times; the neutral one GEL 3 times, rigid 4), which a single run used to pin;
+    the ensemble's mean moves only with the physics."""
+    s2 = []
+    for seed in SEEDS:
+        sc = _scene(**kw).replace(numerics={"seed": seed})
+        e = prepare(sc)
+        r = shake(sc, e)
+        _stable(r, sc, e)
+        assert r["regime"] in ("rigid", "HL", "GEL"), (seed, r["regime"])
+        s2.append(r["sigma2_final"])
+    assert abs(np.mean(s2) - mean) < 3 * sd / np.sqrt(len(SEEDS)), s2
 
 
 def test_neutral_intruder_fully_immersed_is_undefined():
