@@ -101,9 +101,10 @@ def code_lines(node: ast.AST, source: list[str]) -> int:
     skip: set[int] = set()
     body = getattr(node, "body", [])
     for child in body[:1]:
-        if isinstance(child, ast.Expr) and isinstance(getattr(child, "value", None), ast.Constant):
-            if isinstance(child.value.value, str):
-                skip.update(range(child.lineno, (child.end_lineno or child.lineno) + 1))
+        value = getattr(child, "value", None)
+        is_doc = isinstance(value, ast.Constant) and isinstance(value.value, str)
+        if isinstance(child, ast.Expr) and is_doc:
+            skip.update(range(child.lineno, (child.end_lineno or child.lineno) + 1))
     n = 0
     for i in range(lo, hi + 1):
         text = source[i - 1].strip()
