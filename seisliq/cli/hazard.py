@@ -248,6 +248,14 @@ def run(args) -> int:
     from seisliq.hazard.run import run_hazard
 
     req = request_from_args(args)
+    if args.gmm is not None:  # every named model built once here: errors name --gmm
+        from seisliq.groundmotion.gmm import load_gmm
+
+        for name in req.settings.gmm["*"]:
+            try:
+                load_gmm(name)
+            except ValueError as exc:
+                raise ValueError(f"--gmm: {str(exc).removeprefix('gmm: ')}") from None
     inputs = [a for a in (req.source_model, req.sites) if a is not None]
     for q in inputs:
         if not Path(q).is_file():

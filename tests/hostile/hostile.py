@@ -29,7 +29,9 @@ def run_cli(argv: list[str], capsys) -> tuple[int, str, str]:
         raise AssertionError(f"seisliq {argv} raised {type(exc).__name__}: {exc}") from exc
     out, err = capsys.readouterr()
     lines = [
-        ln for ln in err.splitlines() if ln.strip() and not ln.startswith("seisliq map: warning")
+        ln
+        for ln in err.splitlines()
+        if ln.strip() and not ln.startswith(("seisliq map: warning", "seisliq hazard: warning"))
     ]
     clean = "Traceback" not in err and (rc == 0 or len(lines) == 1)
     record(" ".join(argv), clean)
