@@ -362,7 +362,8 @@ def _probability(
     return {
         "pga_median": chain["pga_median"].reshape(shape),
         "pga_sigma_ln": chain["pga_sigma_ln"].reshape(shape),
-        "p_liquefaction": chain["p_liquefaction"].reshape(shape),
+        # a cell whose PGA or PGV is unusable is not mapped, whichever of the two failed
+        "p_liquefaction": np.where(shaken, chain["p_liquefaction"].reshape(shape), np.nan),
         "liquefiable": liq,
         "domain_flag": np.where(
             (flag == FLAG["computed"]) & ~sigma_ok, np.int8(FLAG["sigma_unusable"]), flag

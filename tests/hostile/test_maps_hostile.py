@@ -524,3 +524,39 @@ def test_weights_within_tolerance_and_below_one_are_used():
     assert_allclose(p, 0.5 * 0.5 + 0.5 * ndtr(-0.2), rtol=1e-9)
     dry = exceedance(0.0, 0.5, [0.0, 0.1], [0.25, 0.25])  # half the mass cannot liquefy
     assert_allclose(dry, p / 2, rtol=1e-9)
+
+
+@pytest.mark.parametrize("value", [np.nan, "far"])
+def test_soil_file_with_no_value_on_the_grid_is_refused(tmp_path, capsys, value):
+    lon, lat = ([10.0, 10.1], [0.0, 0.1]) if value == "far" else ([139.0, 139.3], [38.0, 38.3])
+    mu = 0.3 if value == "far" else value
+    path = tmp_path / "soil.nc"
+    xr.Dataset(
+        {"mu": (("lat", "lon"), np.full((2, 2), mu))}, coords={"lon": lon, "lat": lat}
+    ).to_netcdf(path)
+    rc, err, out = _map(tmp_path, capsys, *BOX, "--res", "0.1", "--shaking", "paper",
+                        "--soil-file", str(path))  # fmt: skip
+    assert rc == 2
+    assert "soil_file" in err
+    assert str(path) in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [("PGA", 1e28, "PGA > 10 g"), ("STDPGA", -0.5, "STDPGA < 0"), ("PGV", np.inf, None)],
+)
+def test_grids_built_in_memory_are_checked_as_files_are(tmp_path, field, value, needle):
+    from seisliq.maps import shakemap_map
+
+    sm = read_shakemap(_grid_xml(tmp_path))
+    sm.fields[field][1, 1] = value
+    if needle is None:  # infinite PGV: that cell unusable, the others mapped
+        ds = shakemap_map(sm, "sand")
+        assert ds["domain_flag"].values[1, 1] == FLAG["shaking_unusable"]
+        assert np.isnan(ds["p_liquefaction"].values[1, 1])
+        assert np.isfinite(ds["p_liquefaction"].values[0, 0])
+    else:
+        with pytest.raises(ValueError, match=needle):
+            shakemap_map(sm, "sand")
+    record(f"shakemap_map(in-memory {field}={value})", True)
