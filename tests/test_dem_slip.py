@@ -117,15 +117,23 @@ def test_append_to_a_table_of_an_older_version(tmp_path):
     ],
 )
 def test_bed_slip_separates_rigid_and_sliding_beds(water, gamma, slides):
-    """The bed-slip rule on the 5 cm bed (5 cycles at 5 Hz): measured margins are ≥ 8× on
-    either side of SLIP_ONSET (dry 0.05: 1e-5, dry 0.6: 0.024, immersed 0.05: 0.05)."""
-    sc = sweep.scene_for_water(tiny_scene(), water).replace(shaking={"gamma": gamma})
-    r = sweep.shake(sc, prepare(sc))
-    assert (r["bed_slip"] > sweep.SLIP_ONSET) is slides
-    # the median of all grains lies between the medians of the two halves
-    lo, hi = sorted((r["bed_slip_deep"], r["bed_slip_top"]))
-    assert lo <= r["bed_slip"] <= hi
-    assert r["weight_ratio"] == (1.0 if water == "dry" else pytest.approx(0.045, abs=0.003))
+    """The bed-slip rule on the 5 cm bed (5 cycles at 5 Hz), on 3 packings: each is on its
+    side of SLIP_ONSET by a factor 3 or more. Measured over 7 packings (seeds 0-6), in units
+    of SLIP_ONSET: dry 0.05 at most 0.15 (median 0.002), dry 0.6 at least 7.9 (median 32),
+    immersed 0.05 at least 7.2 (median 12.5): a packing that fell within the factor 3 is
+    a change of the physics, not of the draw."""
+    for seed in (0, 1, 2):
+        sc = sweep.scene_for_water(tiny_scene(), water).replace(
+            shaking={"gamma": gamma}, numerics={"seed": seed}
+        )
+        r = sweep.shake(sc, prepare(sc))
+        margin = r["bed_slip"] / sweep.SLIP_ONSET
+        assert (margin > 3.0) if slides else (margin < 1 / 3), (seed, margin)
+        # the median of all grains lies between the medians of the two halves
+        lo, hi = sorted((r["bed_slip_deep"], r["bed_slip_top"]))
+        assert lo <= r["bed_slip"] <= hi
+        wr = 1.0 if water == "dry" else pytest.approx(0.045, abs=0.003)
+        assert r["weight_ratio"] == wr
 
 
 def test_shake_dt_fraction_keeps_the_packing():
