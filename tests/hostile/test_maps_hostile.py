@@ -560,3 +560,24 @@ def test_grids_built_in_memory_are_checked_as_files_are(tmp_path, field, value, 
         with pytest.raises(ValueError, match=needle):
             shakemap_map(sm, "sand")
     record(f"shakemap_map(in-memory {field}={value})", True)
+
+
+@pytest.mark.parametrize("bbox", ["10,0,10.2,0.2", "139.3,38.3,139.5,38.5"])
+def test_shakemap_route_on_a_box_outside_the_shakemap_is_refused(tmp_path, capsys, bbox):
+    path = _grid_xml(tmp_path)
+    rc, err, out = _map(tmp_path, capsys, "--shakemap", str(path), f"--bbox={bbox}")
+    assert rc == 2
+    assert str(path) in err
+    assert "lies outside the ShakeMap" in err
+    assert not out.exists()
+
+
+def test_shakemap_route_on_a_box_partly_outside_flags_those_cells(tmp_path, capsys):
+    path = _grid_xml(tmp_path)
+    rc, err, out = _map(tmp_path, capsys, "--shakemap", str(path), "--bbox=139,38,139.4,38.2")
+    assert rc == 0, err
+    with xr.open_dataset(out) as ds:
+        flag, lon = ds["domain_flag"].values, ds["lon"].values
+    beyond = np.broadcast_to(lon > 139.2, flag.shape)
+    assert np.all(flag[beyond] == FLAG["outside_shakemap"])
+    assert np.all(flag[~beyond] == FLAG["computed"])
