@@ -457,10 +457,19 @@ def _csv_number(row: dict, column: str) -> float:
         raise ValueError(f"{column} is not a number: {value!r}") from None
 
 
-def read_catalog(path: str | Path) -> list[Event]:
+def read_catalog(path: str | Path, memory: int | None = None) -> list[Event]:
     """Events of a catalog file: QuakeML, CSV (time, latitude, longitude, depth [km], mag,
-    magType, id), gmprocess ``event.json`` or ComCat GeoJSON. ValueError when unreadable."""
+    magType, id), gmprocess ``event.json`` or ComCat GeoJSON. ValueError when unreadable, when
+    an event is out of its domains (naming the event and the field), when two events share an
+    id, or when parsing it would pass the memory budget (``memory`` [bytes], default half the
+    RAM, at most 4 GiB: :func:`seisliq.records.memory.check_metadata`)."""
+    from .records.memory import check_metadata
+
     path = Path(path)
+    try:
+        check_metadata(path, memory, f"catalog {path}")
+    except OSError as exc:
+        raise ValueError(f"catalog {path}: {exc.strerror or exc}") from None
     suffix = path.suffix.lower()
     if suffix == ".csv":
         return _from_csv(path)

@@ -19,11 +19,10 @@ from .._checks import renamed_keywords
 from .._io import atomic_write
 from ..constants import G
 from ..events import Event, read_catalog
-from ..maps.budget import format_bytes
 from ..materials import Soil
 from .compare import compare_with_theory, sinking_columns
 from .formats import read_waveforms
-from .memory import BASE_BYTES, default_budget
+from .memory import BASE_BYTES, default_budget, format_bytes
 from .metrics import Processing, _peak_frequency, component_metrics
 from .reading import (
     META_SUFFIXES,
@@ -295,10 +294,10 @@ def process_records(
     problems: list[Problem] = list(skipped)
     global_events = list(events or [])
     for cat in catalogs:
-        global_events += read_catalog(cat)  # an explicit catalog that fails is an error
+        global_events += read_catalog(cat, memory=budget)  # one that fails is an error
     inventory = None
     for inv_path in inventories:
-        kind, obj = read_metadata(Path(inv_path))
+        kind, obj = read_metadata(Path(inv_path), budget)
         if kind != "inventory":
             raise ValueError(f"inventories: {inv_path} is not StationXML")
         inventory = obj if inventory is None else inventory + obj
@@ -311,7 +310,7 @@ def process_records(
             waveform_files[f.parent].append(f)
             continue
         try:
-            kind, obj = read_metadata(f)
+            kind, obj = read_metadata(f, budget)
         except Exception as meta_exc:  # not metadata: maybe a waveform after all
             try:
                 read_waveforms(f, budget)

@@ -24,7 +24,7 @@ from .._xml import check_xml
 from ..events import Event, read_catalog
 from .event_check import EventCheck, assign_event
 from .formats import TRUNCATION_NOTE, check_sampling_rate, read_waveforms
-from .memory import RecordMemoryError, check_samples, default_budget
+from .memory import RecordMemoryError, check_metadata, check_samples, default_budget
 from .metrics import Processing
 from .readers import FormatError, NotATimeSeries
 from .readers._common import CUT_NOTE
@@ -256,10 +256,15 @@ def _split_channel(channel: str) -> tuple[str, str]:
     return c, ""
 
 
-def read_metadata(path: Path) -> tuple[str, object]:
-    """Read a metadata file: ("inventory", Inventory) or ("events", [Event]); ValueError else."""
+def read_metadata(path: Path, memory: int | None = None) -> tuple[str, object]:
+    """Read a metadata file: ("inventory", Inventory) or ("events", [Event]); ValueError else.
+
+    Every XML document goes through :func:`seisliq._xml.check_xml` first, and a file whose
+    parsing would pass the memory budget (``memory`` [bytes], default
+    :func:`seisliq.records.memory.default_budget`) is refused from its size."""
     from obspy import read_inventory
 
+    check_metadata(path, memory, f"metadata {path_text(path)}")
     suffix = path.suffix.lower()
     if suffix in (".xml", ".quakeml", ".qml"):
         check_xml(path, f"metadata {path_text(path)}")
@@ -269,7 +274,7 @@ def read_metadata(path: Path) -> tuple[str, object]:
                 return "inventory", read_inventory(str(path))
         except Exception:  # not StationXML: try QuakeML below
             pass
-    events = read_catalog(path)
+    events = read_catalog(path, memory=memory)
     if not events:
         raise ValueError("no earthquake in it (not an event catalog)")
     return "events", events

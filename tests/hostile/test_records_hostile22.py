@@ -506,3 +506,19 @@ def test_a_mseed_file_cut_anywhere_is_sized_and_reported(tmp_path, cut):
         assert result.report["status"].tolist() == ["error"]
     else:
         assert "MiniSEED file cut short" in result.records["flags"].iloc[0]
+
+
+@pytest.mark.parametrize("name", ["inv.xml", "cat.csv", "cat.json", "cat.qml"])
+def test_metadata_past_the_budget_is_refused_from_its_size(tmp_path, name):
+    from seisliq.records.memory import METADATA_BYTES_PER_BYTE
+
+    path = tmp_path / "w" / name
+    path.parent.mkdir()
+    path.write_bytes(b" " * 65536)
+    _write(tmp_path / "w", [_trace()])
+    budget = BASE_BYTES + METADATA_BYTES_PER_BYTE * 65536 - 1  # the waveform needs less
+    with pytest.raises(ValueError, match=r"a file of 64 KiB needs about 201.6 MiB to parse"):
+        read_catalog(path, memory=budget)
+    result = process_records([tmp_path / "w"], get_soil("clay"), user_units=SI, memory=budget)
+    assert "needs about 201.6 MiB to parse" in _reasons(result)[name]
+    assert len(result.records) == 1  # the waveform beside it is still read
