@@ -166,3 +166,147 @@ def afad_text(
     lines.append("".join(name.rjust(10) + "   " for name in columns).rstrip())
     lines += ["".join(f"{v:12.6f}  " for v in row).rstrip() for row in rows]
     return "\n".join(lines) + "\n"
+
+
+#: ESM header keys (DYNA 1.2) of :func:`esm_text`, in the database's order; ``EVENT_NAME``
+#: stays first (the sniffer's mark), the others may be reordered
+ESM_KEYS = (
+    "EVENT_NAME",
+    "EVENT_ID",
+    "EVENT_DATE_YYYYMMDD",
+    "EVENT_TIME_HHMMSS",
+    "EVENT_LATITUDE_DEGREE",
+    "EVENT_LONGITUDE_DEGREE",
+    "EVENT_DEPTH_KM",
+    "MAGNITUDE_W",
+    "MAGNITUDE_L",
+    "NETWORK",
+    "STATION_CODE",
+    "STATION_LATITUDE_DEGREE",
+    "STATION_LONGITUDE_DEGREE",
+    "STATION_ELEVATION_M",
+    "LOCATION",
+    "DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS",
+    "SAMPLING_INTERVAL_S",
+    "NDATA",
+    "STREAM",
+    "UNITS",
+    "PGA_CM/S^2",
+    "BASELINE_CORRECTION",
+    "FILTER_TYPE",
+    "DATA_TYPE",
+)
+
+
+def esm_text(
+    *,
+    samples: Sequence[float] = (0.0, 0.25, -0.5, 0.125),
+    order: Sequence[int] | None = None,
+    spaces: Sequence[int] | None = None,
+) -> str:
+    """An ESM ``DYNA 1.2`` file: ``KEY: value`` lines (the keys after EVENT_NAME in ``order``,
+    ``spaces[i]`` blanks after key i's colon), then one ``%.6f`` sample a line [cm s-2]."""
+    peak = max(abs(x) for x in samples)
+    values = {
+        "EVENT_NAME": "TEST",
+        "EVENT_ID": "TEST-0001",
+        "EVENT_DATE_YYYYMMDD": "20190728",
+        "EVENT_TIME_HHMMSS": "160908",
+        "EVENT_LATITUDE_DEGREE": "38.1000",
+        "EVENT_LONGITUDE_DEGREE": "23.5400",
+        "EVENT_DEPTH_KM": "9.0",
+        "MAGNITUDE_W": "",
+        "MAGNITUDE_L": "4.6",
+        "NETWORK": "HI",
+        "STATION_CODE": "ARS1",
+        "STATION_LATITUDE_DEGREE": "37.634900",
+        "STATION_LONGITUDE_DEGREE": "22.729300",
+        "STATION_ELEVATION_M": "34",
+        "LOCATION": "",
+        "DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS": "20190728_160919.870",
+        "SAMPLING_INTERVAL_S": "0.005000",
+        "NDATA": str(len(samples)),
+        "STREAM": "HNE",
+        "UNITS": "cm/s^2",
+        "PGA_CM/S^2": f"{peak:.6f}",
+        "BASELINE_CORRECTION": "BASELINE REMOVED",
+        "FILTER_TYPE": "BUTTERWORTH",
+        "DATA_TYPE": "ACCELERATION",
+    }
+    keys = list(ESM_KEYS[1:])
+    if order is not None:
+        keys = [keys[i] for i in order]
+    keys = ["EVENT_NAME", *keys]
+    gaps = list(spaces or [1] * len(keys))
+    lines = [f"{k}:{' ' * g}{values[k]}" for k, g in zip(keys, gaps, strict=True)]
+    lines += [f"{x:.6f}" for x in samples]
+    return "\n".join(lines) + "\n"
+
+
+#: CWB ``#Key: value`` lines of the station block of :func:`cwb_text` (reorderable)
+CWB_STATION_KEYS = (
+    "StationCode",
+    "StationName",
+    "StationLongitude(E)",
+    "StationLatitude(N)",
+    "InstrumentKind",
+    "StartTime(GMT+08)",
+    "RecordLength(sec)",
+    "SampleRate(Hz)",
+    "AmplitudeUnit",
+    "AmplitudeMAX. U",
+    "AmplitudeMAX. N",
+    "AmplitudeMAX. E",
+    "DataSequence",
+)
+
+
+def cwb_text(
+    *,
+    rows: Sequence[Sequence[float]] = ((0.1, -0.2, 0.3), (0.4, 0.5, -0.6)),
+    rate: int = 50,
+    order: Sequence[int] | None = None,
+    spaces: Sequence[int] | None = None,
+) -> str:
+    """A CWB ASCII file: the ``#Earthquake Information`` and ``#Station Information`` blocks
+    (station keys in ``order``, ``spaces[i]`` blanks after key i's colon), then rows of time
+    and the U, N, E accelerations (4F10.3) [gal]."""
+
+    def peak(c: int) -> str:
+        return f"{max(r[c] for r in rows):8.3f}~{min(r[c] for r in rows):9.3f}"
+
+    values = {
+        "StationCode": "ELD",
+        "StationName": "Lidao",
+        "StationLongitude(E)": "121.025",
+        "StationLatitude(N)": "23.187",
+        "InstrumentKind": "FBA",
+        "StartTime(GMT+08)": "2018/02/06-23:50:29.000",
+        "RecordLength(sec)": f"{len(rows) / rate:g}",
+        "SampleRate(Hz)": str(rate),
+        "AmplitudeUnit": " gal. DCoffset(corr)",
+        "AmplitudeMAX. U": peak(0),
+        "AmplitudeMAX. N": peak(1),
+        "AmplitudeMAX. E": peak(2),
+        "DataSequence": "Time U(+); N(+); E(+)",
+    }
+    keys = list(CWB_STATION_KEYS)
+    if order is not None:
+        keys = [keys[i] for i in order]
+    gaps = list(spaces or [1] * len(keys))
+    lines = [
+        "#Earthquake Information",
+        "#Origin Time(GMT+08): 2018/02/06-23:50:42",
+        "#EpicenterLongitude(E): 121.69",
+        "#EpicenterLatitude(N): 24.14",
+        "#Depth(km): 10.0",
+        "#Magnitude(Ml): 6.0",
+        "",
+        "#Station Information",
+    ]
+    lines += [f"#{k}:{' ' * g}{values[k]}" for k, g in zip(keys, gaps, strict=True)]
+    lines.append("#Data: 4F10.3")
+    lines += [
+        f"{k / rate:10.3f}" + "".join(f"{v:10.3f}" for v in row) for k, row in enumerate(rows)
+    ]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,374 @@
+"""Properties of every strong-motion text reader on generated and mutated files.
+
+Each reader gets a small valid file: written from the format's description
+(:mod:`records_templates`: SMC, AFAD, ESM, CWB) or, for the Fortran-block formats whose
+headers hold hundreds of positional fields, the smallest file of the shared corpus (its first
+channel where channels end with ``/&``). Then:
+
+* line ends (LF, CRLF, CR), trailing blank lines and DOS end-of-file marks do not change the
+  record;
+* header keys in any order and with any spacing after the colon, where the format allows it
+  (ESM, CWB, AFAD; SMC integers anywhere in their I10 fields), give the same record;
+* a mutated file -- cut at any byte, blank lines inserted anywhere, a byte replaced -- gives a
+  Stream or one FormatError/NotATimeSeries whose message is one line, never another
+  exception; a file that was cut or had blank lines inserted and still gives a Stream without a
+  "file cut short" note has the samples of the intact file (no silent loss).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, reject, settings
+from hypothesis import strategies as st
+from records_templates import (
+    CWB_STATION_KEYS,
+    ESM_KEYS,
+    afad_text,
+    cwb_text,
+    esm_text,
+    smc_text,
+)
+
+from seisliq.records import readers
+from seisliq.records.readers import FormatError
+from seisliq.records.readers._common import CUT_NOTE
+
+PROPERTY = settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+_BY_NAME = {r.name: r for r in readers.READERS}
+
+#: the smallest time-series file of each corpus format (strong_motion_world)
+CORPUS = {
+    "COSMOS": "cosmos_ci14155260/Cosmos12TimeSeriesTest.v1",
+    "DMG": "dmg_nc71734741/CE89146.V1",
+    "USC": "usc_ci3144585/017m30bt.s0a",
+    "GEONET": "geonet_nz2018p115908/20180212_211557_WPWS_20.V2A",
+    "BHRC": "bhrc_usp000jq5p/5529-1.V1",
+    "UNAM": "unam_usp000cgtd/CUP50401.012",
+    "RENADIC": "renadic_usp000h401/altohospicio0911131.v1",
+}
+#: formats whose channels end with a '/&' line: the template is the first channel
+FIRST_CHANNEL = {"DMG", "BHRC", "RENADIC"}
+_WAVE = [12.5 * np.sin(0.3 * k) * np.exp(-(((k - 20) / 9) ** 2)) for k in range(41)]
+GENERATED = {
+    "SMC": lambda: smc_text(
+        ints={2: 1999, 3: 229, 4: 0, 5: 1, 6: 39, 7: 70, 13: 90, 14: 90},
+        reals={2: 100.0, 11: 40.7365, 12: 29.9517, 13: 110.0},
+        samples=[round(x, 3) for x in _WAVE],
+    ),
+    "AFAD": lambda: afad_text(rows=[(x, -0.5 * x, 0.25 * x) for x in _WAVE]),
+    "ESM": lambda: esm_text(samples=_WAVE),
+    "CWB": lambda: cwb_text(rows=[(x, -0.5 * x, 0.25 * x) for x in _WAVE]),
+}
+FORMATS = [*GENERATED, *CORPUS]
+assert sorted(FORMATS) == sorted(_BY_NAME), "every reader has a template"
+
+
+@pytest.fixture(scope="module")
+def templates(shared_data_optional) -> dict[str, bytes]:
+    """LF-ended bytes of one valid file per format (corpus formats only with ../shared)."""
+    out = {name: make().encode("latin-1") for name, make in GENERATED.items()}
+    if shared_data_optional is not None:
+        world = shared_data_optional / "strong_motion_world"
+        for name, rel in CORPUS.items():
+            raw = (world / rel).read_bytes().replace(b"\r\n", b"\n")
+            if name in FIRST_CHANNEL:
+                end = re.search(rb"^/&.*\n", raw, re.M)
+                raw = raw[: end.end()]
+            out[name] = raw
+    return out
+
+
+@pytest.fixture(scope="module")
+def shared_data_optional(request):
+    """``../shared/data``, or None where it is absent (the generated formats still run)."""
+    try:
+        folder = request.getfixturevalue("shared_data")
+    except pytest.skip.Exception:
+        return None
+    return folder if (folder / "strong_motion_world").is_dir() else None
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    return tmp_path_factory.mktemp("reader_properties")
+
+
+def _template(templates, fmt: str) -> bytes:
+    if fmt not in templates:
+        pytest.skip(f"{fmt}: its template is a file of ../shared/data/strong_motion_world")
+    return templates[fmt]
+
+
+def _read(workdir, fmt: str, data: bytes):
+    path = workdir / f"{fmt}.file"
+    path.write_bytes(data)
+    return _BY_NAME[fmt].read(path)
+
+
+def _summary(stream) -> list[tuple]:
+    """What a record is made of: id, start, sampling, samples, station position."""
+    rows = []
+    for tr in stream:
+        c = tr.stats.get("coordinates")
+        rows.append(
+            (
+                tr.id,
+                tr.stats.starttime,
+                tr.stats.delta,
+                tr.data.tobytes(),
+                None if c is None else (c.latitude, c.longitude),
+            )
+        )
+    return rows
+
+
+def _outcome(workdir, fmt: str, data: bytes):
+    """(stream, None) or (None, message); any exception but FormatError propagates."""
+    try:
+        return _read(workdir, fmt, data), None
+    except FormatError as exc:  # NotATimeSeries is a FormatError
+        message = str(exc)
+        assert message.strip(), f"{fmt}: a FormatError without a message"
+        assert "\n" not in message, f"{fmt}: a reason of several lines: {message!r}"
+        return None, message
+
+
+def _cut_noted(stream) -> bool:
+    return any(n.startswith(CUT_NOTE) for tr in stream for n in tr.stats.seisliq.notes)
+
+
+# ---------------------------------------------------------------------- validity-preserving
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_line_ends_and_trailing_blank_lines_do_not_change_the_record(templates, workdir, fmt):
+    lf = _template(templates, fmt)
+    reference = _summary(_read(workdir, fmt, lf))
+    assert reference, fmt
+    variants = {
+        "CRLF": lf.replace(b"\n", b"\r\n"),
+        "CR": lf.replace(b"\n", b"\r"),
+        "blank lines": lf + b"\n  \n\n",
+        "CRLF blank lines": lf.replace(b"\n", b"\r\n") + b"\r\n\r\n",
+        "DOS end mark": lf.replace(b"\n", b"\r\n") + b"\x1a",
+    }
+    for name, data in variants.items():
+        assert _summary(_read(workdir, fmt, data)) == reference, (fmt, name)
+
+
+@PROPERTY
+@given(order=st.permutations(range(len(ESM_KEYS) - 1)), spaces=st.data())
+def test_esm_keys_in_any_order_and_spacing(workdir, order, spaces):
+    gaps = spaces.draw(st.lists(st.integers(0, 4), min_size=len(ESM_KEYS), max_size=len(ESM_KEYS)))
+    reference = _summary(_read(workdir, "ESM", esm_text(samples=_WAVE).encode()))
+    text = esm_text(samples=_WAVE, order=order, spaces=gaps)
+    assert _summary(_read(workdir, "ESM", text.encode())) == reference
+
+
+@PROPERTY
+@given(order=st.permutations(range(len(CWB_STATION_KEYS))), spaces=st.data())
+def test_cwb_keys_in_any_order_and_spacing(workdir, order, spaces):
+    n = len(CWB_STATION_KEYS)
+    gaps = spaces.draw(st.lists(st.integers(0, 4), min_size=n, max_size=n))
+    rows = [(x, -0.5 * x, 0.25 * x) for x in _WAVE]
+    reference = _summary(_read(workdir, "CWB", cwb_text(rows=rows).encode()))
+    text = cwb_text(rows=rows, order=order, spaces=gaps)
+    assert _summary(_read(workdir, "CWB", text.encode())) == reference
+
+
+@PROPERTY
+@given(
+    order=st.permutations(range(14)),
+    separators=st.lists(st.text(" \t", max_size=5), min_size=14, max_size=14),
+)
+def test_afad_keys_in_any_order_and_spacing(workdir, order, separators):
+    rows = [(x, -0.5 * x, 0.25 * x) for x in _WAVE]
+    reference = _summary(_read(workdir, "AFAD", afad_text(rows=rows).encode()))
+    text = afad_text(rows=rows, order=order, separators=separators)
+    assert _summary(_read(workdir, "AFAD", text.encode())) == reference
+
+
+@PROPERTY
+@given(offsets=st.lists(st.integers(0, 9), min_size=48, max_size=48))
+def test_smc_integers_anywhere_in_their_fields(workdir, offsets):
+    reference = _summary(_read(workdir, "SMC", GENERATED["SMC"]().encode()))
+    text = smc_text(
+        ints={2: 1999, 3: 229, 4: 0, 5: 1, 6: 39, 7: 70, 13: 90, 14: 90},
+        reals={2: 100.0, 11: 40.7365, 12: 29.9517, 13: 110.0},
+        samples=[round(x, 3) for x in _WAVE],
+        int_offsets=offsets,
+    )
+    assert _summary(_read(workdir, "SMC", text.encode())) == reference
+
+
+# ----------------------------------------------------------------------------- mutations
+def _mutation():
+    """(kind, parameters) of one damage to a file."""
+    return st.one_of(
+        st.tuples(st.just("cut"), st.floats(0.0, 1.0)),
+        st.tuples(st.just("blank"), st.tuples(st.floats(0.0, 1.0), st.integers(1, 3))),
+        st.tuples(
+            st.just("byte"), st.tuples(st.floats(0.0, 1.0), st.binary(min_size=1, max_size=1))
+        ),
+    )
+
+
+def _mutate(data: bytes, kind: str, params) -> bytes:
+    if kind == "cut":
+        return data[: int(params * len(data))]
+    if kind == "blank":
+        where, count = params
+        lines = data.split(b"\n")
+        k = int(where * len(lines))
+        return b"\n".join([*lines[:k], *([b""] * count), *lines[k:]])
+    where, byte = params
+    k = min(int(where * len(data)), len(data) - 1)
+    return data[:k] + byte + data[k + 1 :]
+
+
+#: Bugs the properties found in readers owned elsewhere (issue 26), each pinned by a strict
+#: xfail in test_known_reader_bugs; the mutation property passes over exactly these outcomes
+#: (an exception of the listed type raised inside that reader's module, or a cut that changed
+#: only the last sample of each trace) and checks everything else.
+KNOWN_CRASHES = {
+    "ESM": (ValueError,),  # float() of PGA_CM/S^2; UTCDateTime of an impossible date
+    "CWB": (ValueError, TypeError),  # RecordLength(sec) not a number; impossible StartTime
+    "UNAM": (ValueError,),  # float()/int() of the per-channel header lists
+}
+KNOWN_LAST_SAMPLE_CUT = {"ESM", "CWB"}
+
+
+def _known_crash(fmt: str, exc: BaseException) -> bool:
+    if not isinstance(exc, KNOWN_CRASHES.get(fmt, ())) or isinstance(exc, FormatError):
+        return False
+    module = f"readers/{fmt.lower()}.py"
+    return any(module in frame.filename.replace("\\", "/") for frame in _frames(exc))
+
+
+def _frames(exc: BaseException):
+    import traceback
+
+    return traceback.extract_tb(exc.__traceback__)
+
+
+def _only_last_sample_differs(fmt: str, stream, reference) -> bool:
+    if fmt not in KNOWN_LAST_SAMPLE_CUT or len(stream) != len(reference):
+        return False
+    return all(
+        tr.stats.npts == ref.stats.npts
+        and np.array_equal(tr.data[:-1], ref.data[:-1])
+        and tr.data[-1] != ref.data[-1]
+        for tr, ref in zip(stream, reference, strict=True)
+    )
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@PROPERTY
+@given(mutation=_mutation())
+def test_mutated_file_gives_a_record_or_one_reason(templates, workdir, fmt, mutation):
+    data = _template(templates, fmt)
+    kind, params = mutation
+    try:
+        stream, _ = _outcome(workdir, fmt, _mutate(data, kind, params))
+    except Exception as exc:
+        if _known_crash(fmt, exc):
+            reject()  # pinned by test_known_reader_bugs
+        raise
+    if stream is None or kind == "byte" or _cut_noted(stream):
+        return
+    # a cut or blank lines read without a "file cut short" note: nothing may be lost
+    reference = _read(workdir, fmt, data)
+    if kind == "cut" and _only_last_sample_differs(fmt, stream, reference):
+        reject()  # pinned by test_known_reader_bugs
+    assert _summary(stream) == _summary(reference), (fmt, kind, params)
+
+
+def _replace(old: bytes, new: bytes):
+    def change(data: bytes) -> bytes:
+        assert old in data, old
+        return data.replace(old, new, 1)
+
+    return change
+
+
+def _cut_last_number(keep: int):
+    """Cut the file inside its last number, ``keep`` characters of it left."""
+
+    def change(data: bytes) -> bytes:
+        body = data.rstrip(b"\n")
+        last = body.split()[-1]
+        return body[: len(body) - len(last) + keep]
+
+    return change
+
+
+#: (format, damage, bug) -- each should give one FormatError or a flagged record
+KNOWN_BUGS = [
+    (
+        "ESM",
+        _replace(b"PGA_CM/S^2: 10.3", b"PGA_CM/S^2: 10.3\xc5"),
+        "esm.read: a PGA_CM/S^2 that is not a number raises float()'s bare ValueError "
+        '("could not convert string to float"), not a FormatError naming the key',
+    ),
+    (
+        "ESM",
+        _replace(b"20190728_160919.870", b"20190728_330919.870"),
+        "esm.read: an impossible DATE_TIME_FIRST_SAMPLE (hour 33) raises UTCDateTime's "
+        "ValueError ('hour must be in 0..23'), not a FormatError naming the key",
+    ),
+    (
+        "ESM",
+        _cut_last_number(4),
+        "esm.read: a file cut inside its last sample ('-0.048070' cut to '-0.0') is read "
+        "with NDATA samples, the last one wrong, and no 'file cut short' note",
+    ),
+    (
+        "CWB",
+        _replace(b"#RecordLength(sec): 0.82", b"#RecordLength(sec): 0.8B2"),
+        "cwb.read: a #RecordLength(sec) that is not a number raises TypeError "
+        "(None * rate in stats.seisliq.stated_npts), not a FormatError",
+    ),
+    (
+        "CWB",
+        _replace(b"2018/02/06-23:50:29", b"2018/17/06-23:50:29"),
+        "cwb.read: an impossible #StartTime(GMT+08) (month 17) raises UTCDateTime's "
+        "ValueError ('month must be in 1..12'), not a FormatError",
+    ),
+    (
+        "CWB",
+        _cut_last_number(4),
+        "cwb.read: a file cut inside its last number is read whole (the row still has four "
+        "values, RecordLength is met), the last E sample wrong, no 'file cut short' note",
+    ),
+    (
+        "UNAM",
+        _replace(b": /250/250/250", b": /2*0/250/250"),
+        "unam.read: a per-channel header list that is not numbers (VEL. DE MUESTREO '2*0') "
+        "raises float()'s bare ValueError, not a FormatError naming the line",
+    ),
+    (
+        "UNAM",
+        _replace(b"/17500/17500/17500", b"/17500/17500/175x0"),
+        "unam.read: NUM. TOTAL DE MUESTRAS that is not an integer ('175x0') raises int()'s "
+        "bare ValueError, not a FormatError naming the line",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("fmt", "damage"),
+    [
+        pytest.param(fmt, damage, marks=pytest.mark.xfail(strict=True, reason=bug))
+        for fmt, damage, bug in KNOWN_BUGS
+    ],
+    ids=[f"{fmt}-{k}" for k, (fmt, _, _) in enumerate(KNOWN_BUGS)],
+)
+def test_known_reader_bugs(templates, workdir, fmt, damage):
+    data = damage(_template(templates, fmt))
+    stream, _ = _outcome(workdir, fmt, data)
+    if stream is not None:
+        intact = _read(workdir, fmt, _template(templates, fmt))
+        assert _cut_noted(stream) or _summary(stream) == _summary(intact)
