@@ -141,7 +141,9 @@ def _mseed_samples(path: Path) -> int | None:
             length, npts = mseed_head(head)
             if length is None:
                 break  # not a record header here: the reader says what is wrong
-            total += npts
+            # no encoding packs more than 7 samples in 4 bytes (Steim-2): a head that states
+            # more lies, and ObsPy refuses the record; it counts for what it can hold
+            total += min(npts, 2 * length)
             offset += length
     return total if offset else None
 
@@ -175,11 +177,13 @@ def _sac_samples(path: Path) -> int | None:
         head = fh.read(_SAC_HEADER_BYTES)
     if len(head) < _SAC_HEADER_BYTES:
         return None
+    size = path.stat().st_size
     for order in "<>":
         (nvhdr,) = struct.unpack_from(f"{order}i", head, _SAC_NVHDR)
         if nvhdr == 6:
             (npts,) = struct.unpack_from(f"{order}i", head, _SAC_NPTS)
-            return npts if npts >= 0 else None
+            # a count the file cannot hold (4 bytes a sample) is the reader's to report
+            return npts if 0 <= npts <= (size - _SAC_HEADER_BYTES) // 4 else None
     return None
 
 

@@ -23,7 +23,12 @@ import numpy as np
 from .._xml import check_xml
 from ..events import Event, read_catalog
 from .event_check import EventCheck, assign_event
-from .formats import TRUNCATION_NOTE, check_sampling_rate, read_waveforms
+from .formats import (
+    SAMPLING_RATE_RANGE_HZ,
+    TRUNCATION_NOTE,
+    check_sampling_rate,
+    read_waveforms,
+)
 from .memory import RecordMemoryError, check_metadata, check_samples, default_budget
 from .metrics import Processing
 from .readers import FormatError, NotATimeSeries
@@ -564,7 +569,9 @@ def read_folder(
                     Problem(
                         path_text(path),
                         "refused",
-                        f"sampling rate {rate:g} Hz in the header",
+                        f"sampling rate {rate:g} Hz in the header (delta "
+                        f"{float(tr.stats.delta):g} s): allowed "
+                        f"{SAMPLING_RATE_RANGE_HZ[0]:g}-{SAMPLING_RATE_RANGE_HZ[1]:g} Hz",
                         tr.id,
                     )
                 )

@@ -522,3 +522,16 @@ def test_metadata_past_the_budget_is_refused_from_its_size(tmp_path, name):
     result = process_records([tmp_path / "w"], get_soil("clay"), user_units=SI, memory=budget)
     assert "needs about 201.6 MiB to parse" in _reasons(result)[name]
     assert len(result.records) == 1  # the waveform beside it is still read
+
+
+@pytest.mark.parametrize("rate", [0.5, 2e4, 1e9])
+def test_a_sampling_rate_outside_the_instruments_range_is_refused(tmp_path, rate):
+    (path,) = _write(tmp_path, [_trace(npts=2000, rate=rate)], "SAC", "sac")
+    result = process_records([path], get_soil("clay"), user_units=SI)
+    why = _reasons(result)[path.name]
+    record(f"SAC sampling rate {rate:g} Hz", "1-10000 Hz" in why)
+    assert len(result.records) == 0
+    if rate < 1e6:
+        assert f"SAC header of XX.HOST..HNE: sampling rate {rate:g} Hz is outside 1-10000" in why
+    else:  # (ObsPy turns a 1e-9 s delta into a rate of 0 Hz)
+        assert why == "sampling rate 0 Hz in the header (delta 0 s): allowed 1-10000 Hz"
