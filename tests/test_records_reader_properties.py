@@ -372,3 +372,13 @@ def test_known_reader_bugs(templates, workdir, fmt, damage):
     if stream is not None:
         intact = _read(workdir, fmt, _template(templates, fmt))
         assert _cut_noted(stream) or _summary(stream) == _summary(intact)
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_each_template_is_claimed_by_its_own_sniffer_only(templates, fmt):
+    # the sniffers stay mutually exclusive on the generated files too (the corpus: in
+    # test_records_readers), CRLF or not
+    data = _template(templates, fmt)
+    for variant in (data, data.replace(b"\n", b"\r\n")):
+        head = variant[: readers.SNIFF_BYTES]
+        assert [r.name for r in readers.READERS if r.sniff(head)] == [fmt]
