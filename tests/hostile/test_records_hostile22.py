@@ -535,3 +535,41 @@ def test_a_sampling_rate_outside_the_instruments_range_is_refused(tmp_path, rate
         assert f"SAC header of XX.HOST..HNE: sampling rate {rate:g} Hz is outside 1-10000" in why
     else:  # (ObsPy turns a 1e-9 s delta into a rate of 0 Hz)
         assert why == "sampling rate 0 Hz in the header (delta 0 s): allowed 1-10000 Hz"
+
+
+@pytest.mark.parametrize("count", ["9999999999", "0", "-5", "abc", "1e10"])
+def test_a_cosmos_header_claiming_any_count_is_checked_before_allocating(
+    tmp_path, shared_data, count
+):
+    src = shared_data / "strong_motion_world/cosmos_ci14155260/Cosmos12TimeSeriesTest.v1"
+    if not src.is_file():
+        pytest.skip(f"{src} not found")
+    lines = src.read_text(encoding="latin-1").splitlines(keepends=True)
+    k = next(i for i, ln in enumerate(lines) if "acceleration pts" in ln)
+    lines[k] = lines[k].replace("   7000", f"{count:>7}", 1)
+    path = tmp_path / "c.v1"
+    path.write_text("".join(lines), encoding="latin-1")
+    tracemalloc.start()
+    try:
+        result = process_records([path], get_soil("clay"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    why = _reasons(result)["c.v1"]
+    record(f"COSMOS count {count}", bool(why))
+    assert len(result.records) == 0
+    assert peak < 50 << 20  # nothing was allocated from the claimed count
+    if count == "9999999999":
+        assert "9999999999 samples need 1250000000 lines, the file has" in why
+    else:
+        assert why.startswith(("not readable as COSMOS", "its first lines look like COSMOS"))
+
+
+@pytest.mark.parametrize("duration", ["1e10", "nan", "-20", "0"])
+def test_a_knet_duration_past_the_samples_is_refused(tmp_path, duration):
+    path = _knet(tmp_path / "d.EW")
+    text = path.read_text().replace("Duration Time(s)  20", f"Duration Time(s)  {duration}")
+    path.write_text(text)
+    why = _reasons(process_records([path], get_soil("clay")))["d.EW"]
+    record(f"K-NET Duration Time {duration}", "Duration Time" in why)
+    assert "Duration Time" in why
