@@ -218,6 +218,16 @@ def test_smc_invalid_start_is_unknown_and_noted(tmp_path):
     assert "invalid (1999 day 366" in " ".join(tr.stats.seisliq.notes)
 
 
+def test_smc_station_number_problem_flag_and_structure_are_noted(tmp_path):
+    # line 3 without a code: the station number of integer 30; flags 18 and 19 become notes
+    path = _smc(tmp_path, station="*", ints=SMC_INTS | {18: 1, 19: 1})
+    (tr,) = readers.read(path)
+    assert tr.stats.station == "1675"
+    notes = " ".join(tr.stats.seisliq.notes)
+    assert "the agency flags a problem" in notes
+    assert "sensor in a structure (type 1)" in notes
+
+
 # ------------------------------------------------------------------------------------ AFAD
 AFAD_ROWS = [(0.000909, -0.000191, -0.000092), (13.200332, -12.163827, 9.840572), (1.0, 2.0, 3.0)]
 
