@@ -24,3 +24,18 @@ def shared_data() -> Path:
             "set SEISLIQ_SHARED to point at it)"
         )
     return SHARED_DATA
+
+
+#: what tools (not the tests) may create in the working directory
+_TOOL_ENTRIES = {".hypothesis", ".pytest_cache", "__pycache__", ".ruff_cache"}
+
+
+@pytest.fixture(autouse=True)
+def _writes_nothing_in_the_working_directory():
+    """A test writes only under its ``tmp_path`` (issue 22): a file or folder that appears in
+    the directory pytest runs from (the checkout, for the README's command) fails the test."""
+    cwd = Path.cwd()
+    before = set(os.listdir(cwd))
+    yield
+    new = set(os.listdir(cwd)) - before - _TOOL_ENTRIES
+    assert not new, f"the test wrote {sorted(new)} into {cwd}: write under tmp_path"

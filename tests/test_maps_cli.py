@@ -34,7 +34,8 @@ def test_default_run_writes_map_and_png(tmp_path, monkeypatch, capsys):
         assert np.nanmedian(ds["pga_median"].values[ring]) / 9.81 < 0.3  # below 0.3 g at 100 km
 
 
-def test_paper_route_keeps_the_eq_8_reach(tmp_path, capsys):
+def test_paper_route_keeps_the_eq_8_reach(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the default figure, seisliq_map.png, goes to the cwd
     out = tmp_path / "paper.nc"
     assert main(["map", "--shaking", "paper", "--no-land-mask", "-o", str(out)]) == 0
     with xr.open_dataset(out) as ds:
