@@ -229,6 +229,28 @@ def _usable_as_mw(magnitude_type: str) -> bool:
     return t == "" or t.startswith("mw") or t == "m_w"
 
 
+def _one_event_per_id(events: list[Event]) -> list[Event]:
+    """``events`` with repeats of one event (the same id, time, place and magnitude, e.g. in
+    two catalogs given) kept once; ValueError when one id names two different events."""
+    seen: dict[str, Event] = {}
+    out = []
+    for ev in events:
+        if not ev.id:
+            out.append(ev)
+            continue
+        first = seen.get(ev.id)
+        if first is None:
+            seen[ev.id] = ev
+            out.append(ev)
+        elif first.replace(source=ev.source) != ev:
+            raise ValueError(
+                f"events: id {ev.id!r} names two different events ({first.source or 'given'}: "
+                f"{first.time}, M {first.magnitude}; {ev.source or 'given'}: {ev.time}, "
+                f"M {ev.magnitude}): duplicate ids refused"
+            )
+    return out
+
+
 @renamed_keywords(depth="layer_depth")
 def process_records(
     paths,
@@ -295,6 +317,7 @@ def process_records(
     global_events = list(events or [])
     for cat in catalogs:
         global_events += read_catalog(cat, memory=budget)  # one that fails is an error
+    global_events = _one_event_per_id(global_events)
     inventory = None
     for inv_path in inventories:
         kind, obj = read_metadata(Path(inv_path), budget)

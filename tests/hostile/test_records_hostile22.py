@@ -573,3 +573,18 @@ def test_a_knet_duration_past_the_samples_is_refused(tmp_path, duration):
     why = _reasons(process_records([path], get_soil("clay")))["d.EW"]
     record(f"K-NET Duration Time {duration}", "Duration Time" in why)
     assert "Duration Time" in why
+
+
+def test_one_id_for_two_events_across_catalogs_is_refused(tmp_path, capsys):
+    (path,) = _write(tmp_path / "w", [_trace()])
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text(CSV_HEAD + GOOD)
+    b.write_text(CSV_HEAD + GOOD.replace("6.1", "5.0"))
+    argv = ["records", str(path), "--units=m/s2", f"--events={a}", f"-o={tmp_path / 'o.csv'}"]
+    rc, _, _ = run_cli([*argv, f"--events={a}"], capsys)  # the same catalog twice: one event
+    assert rc == 0
+    rc, _, err = run_cli([*argv, f"--events={b}"], capsys)
+    assert rc == 2
+    assert "id 'e1' names two different events" in err
+    assert "M 6.1" in err
+    assert "M 5.0" in err
