@@ -80,7 +80,10 @@ def get_model(name: str) -> LiquefactionModel:
     try:
         return MODELS[name]
     except KeyError:
-        close = difflib.get_close_matches(name, MODELS, n=1)
+        low = name.strip().lower()
+        close = [k for k in MODELS if low and low in k.lower()] or difflib.get_close_matches(
+            name, MODELS, n=1
+        )
         hint = f" (did you mean {close[0]}?)" if close else ""
         raise LiquefactionInputError(
             f"unknown liquefaction model {name!r}{hint}; known: {', '.join(MODELS)}"

@@ -181,9 +181,9 @@ def _pga_clip_breaks(s: SiteInputs, kw) -> dict[str, NDArray]:
 
 
 def _zhu2017_breaks(s: SiteInputs, kw) -> dict[str, NDArray]:
-    # P = 0 below PGV = 3 cm s-1 (Zhu et al. 2017's heuristic, OpenQuake's literal 3.0)
-    pgv = np.concatenate([_min_hazard(s.n), np.full((s.n, 1), 3.0)], axis=1) / CM_PER_M
-    return {"PGV": pgv}
+    # P = 0 below PGV = 3 cm s-1 (Zhu et al. 2017's heuristic, OpenQuake's literal 3.0; the
+    # MIN_HAZARD clip lies below it, where P = 0)
+    return {"PGV": np.full((s.n, 1), 3.0 / CM_PER_M)}
 
 
 def _rashidian_breaks(s: SiteInputs, kw) -> dict[str, NDArray]:
