@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .memory import MSEED_HEAD_BYTES, check_samples, check_text, header_samples, mseed_head
+from .memory import MSEED_HEAD_BYTES, check_header, check_text, mseed_head
 from .readers._common import FormatError
 
 __all__ = [
@@ -290,9 +290,7 @@ def _detect_and_read(path: str, memory: tuple[int, int] | None = None):
             if memory is not None and name == "KNET":
                 check_text(Path(path).stat().st_size, *memory, source="K-NET text")
             elif memory is not None:
-                stated = header_samples(path, name)
-                if stated is not None:
-                    check_samples(stated, *memory, source=f"stated by its {name} header")
+                check_header(path, name, *memory)
             stream = _read_knet(Path(path)) if name == "KNET" else read_format(path)
             for tr in stream:
                 tr.stats._format = name

@@ -28,13 +28,18 @@ from pathlib import Path
 __all__ = [
     "BASE_BYTES",
     "HELD_BYTES_PER_SAMPLE",
+    "METADATA_BYTES_PER_BYTE",
+    "MSEED_HEAD_BYTES",
     "PEAK_BYTES_PER_SAMPLE",
+    "TEXT_BYTES_PER_BYTE",
     "RecordMemoryError",
+    "check_header",
     "check_metadata",
     "check_samples",
     "check_text",
     "default_budget",
     "format_bytes",
+    "header_channels",
     "header_samples",
     "mseed_head",
     "record_bytes",
@@ -91,7 +96,7 @@ def check_samples(samples: int, budget: int, held: int = 0, source: str = "") ->
     (:class:`RecordMemoryError` with the estimate); return the estimate [bytes] otherwise."""
     need = record_bytes(samples, held)
     if need > budget:
-        before = f" with {held:,} samples of its folder read before it" if held > 0 else ""
+        before = f" with {held:,} other samples of its folder held" if held > 0 else ""
         raise RecordMemoryError(
             f"{samples:,} samples{f' ({source})' if source else ''} need about "
             f"{format_bytes(need)} to process{before}, more than the memory budget of "
@@ -128,11 +133,13 @@ def check_metadata(path: str | os.PathLike, budget: int | None, what: str) -> in
     return need
 
 
-def _mseed_samples(path: Path) -> int | None:
-    """Samples the MiniSEED record headers of ``path`` state, read one 64-byte head a record
-    (SEED 2.4 fixed header: ``npts`` at byte 30; record length from blockette 1000); None when
-    the file does not start with a MiniSEED record."""
-    total, offset = 0, 0
+def _mseed_samples(path: Path) -> dict[bytes, int] | None:
+    """Samples the MiniSEED record headers of ``path`` state, per channel (station, location,
+    channel, network: bytes 8-20), read one 64-byte head a record (SEED 2.4 fixed header:
+    ``npts`` at byte 30; record length from blockette 1000); None when the file does not start
+    with a MiniSEED record."""
+    totals: dict[bytes, int] = {}
+    offset = 0
     size = path.stat().st_size
     with open(path, "rb") as fh:
         while offset + MSEED_HEAD_BYTES <= size:
@@ -143,9 +150,10 @@ def _mseed_samples(path: Path) -> int | None:
                 break  # not a record header here: the reader says what is wrong
             # no encoding packs more than 7 samples in 4 bytes (Steim-2): a head that states
             # more lies, and ObsPy refuses the record; it counts for what it can hold
-            total += min(npts, 2 * length)
+            key = head[8:20]
+            totals[key] = totals.get(key, 0) + min(npts, 2 * length)
             offset += length
-    return total if offset else None
+    return totals if offset else None
 
 
 def mseed_head(head: bytes) -> tuple[int | None, int]:
@@ -187,12 +195,33 @@ def _sac_samples(path: Path) -> int | None:
     return None
 
 
-def header_samples(path: str | os.PathLike, fmt: str) -> int | None:
-    """Samples that the header of a waveform file of format ``fmt`` states, read before any
-    sample is (None when the format's header does not state them)."""
+def header_channels(path: str | os.PathLike, fmt: str) -> list[int] | None:
+    """Samples of each channel that the header of a waveform file of format ``fmt`` states,
+    read before any sample is (None when the format's header does not state them)."""
     path = Path(path)
     if fmt == "MSEED":
-        return _mseed_samples(path)
+        found = _mseed_samples(path)
+        return None if found is None else list(found.values())
     if fmt == "SAC":
-        return _sac_samples(path)
+        npts = _sac_samples(path)
+        return None if npts is None else [npts]
     return None
+
+
+def header_samples(path: str | os.PathLike, fmt: str) -> int | None:
+    """Samples that the header of a waveform file of format ``fmt`` states, all channels
+    (None when the format's header does not state them)."""
+    channels = header_channels(path, fmt)
+    return None if channels is None else sum(channels)
+
+
+def check_header(path: str | os.PathLike, fmt: str, budget: int, held: int = 0) -> None:
+    """Refuse a waveform file whose header states more samples than ``budget`` lets process
+    (its longest channel processed, its other channels and ``held`` held; see the module
+    docstring); nothing when the header states no count."""
+    channels = header_channels(path, fmt)
+    if channels:
+        longest = max(channels)
+        check_samples(
+            longest, budget, held + sum(channels) - longest, source=f"stated by its {fmt} header"
+        )

@@ -106,7 +106,7 @@ def test_the_folder_read_before_counts_against_the_budget(tmp_path):
     result = process_records(paths, get_soil("clay"), user_units=SI, memory=budget)
     why = _reasons(result)
     assert "HOST.HNE.mseed" not in why  # the first fits
-    assert "with 20,000 samples of its folder read before it" in why["HOST.HNN.mseed"]
+    assert "with 20,000 other samples of its folder held" in why["HOST.HNN.mseed"]
     assert "split the folder" in why["HOST.HNN.mseed"]
     assert result.records["channels"].tolist() == ["HNE"]
 
@@ -588,3 +588,22 @@ def test_one_id_for_two_events_across_catalogs_is_refused(tmp_path, capsys):
     assert "id 'e1' names two different events" in err
     assert "M 6.1" in err
     assert "M 5.0" in err
+
+
+def test_a_multichannel_mseed_is_sized_by_its_longest_channel(tmp_path):
+    from seisliq.records.memory import header_channels
+
+    st = obspy.Stream([_trace(c, 30_000) for c in ("HNE", "HNN", "HNZ")])
+    path = tmp_path / "three.mseed"
+    st.write(str(path), format="MSEED")
+    assert sorted(header_channels(path, "MSEED")) == [30_000] * 3
+    # one channel processed while the other two are held: not three processed at once
+    need = record_bytes(30_000, held=60_000)
+    assert need < record_bytes(90_000)
+    result = process_records([path], get_soil("clay"), user_units=SI, memory=need - 1)
+    assert "30,000 samples (stated by its MSEED header)" in _reasons(result)["three.mseed"]
+    assert "with 60,000 other samples of its folder held" in _reasons(result)["three.mseed"]
+    ok = process_records(
+        [path], get_soil("clay"), user_units=SI, memory=record_bytes(30_000, 90_000)
+    )
+    assert ok.records["channels"].tolist() == ["HNE,HNN,HNZ"]
