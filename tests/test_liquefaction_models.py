@@ -29,6 +29,7 @@ from seisliq.liquefaction import (  # noqa: E402
     MODELS,
     BuoyancyModel,
     LiquefactionInputError,
+    LiquefactionModel,
     get_model,
     parse_models,
     probability_given_shaking,
@@ -277,6 +278,8 @@ def test_intensity_errors(cali):
 
 def test_names_and_lists():
     assert get_model("buoyancy").default_shaking_sigma == "integrate"
+    assert all(isinstance(m, LiquefactionModel) for m in MODELS.values())
+    assert get_model("buoyancy").probability({"gwd": [0.0]}, [0.0])[0] == 0.0  # no shaking
     for name in OQ_NAMES:
         m = get_model(name)
         assert m.default_shaking_sigma == "median"

@@ -156,7 +156,9 @@ class BuoyancyModel:
         pgv: NDArray[np.float64] | None,
     ) -> NDArray[np.float64]:
         """:meth:`probability` without the checks: pga_g of shape (S,) or (S, M)."""
-        return self.probability_lognormal(sites, np.log(pga_g), 0.0)
+        with np.errstate(divide="ignore"):  # PGA 0: ln = -inf, P = 0
+            ln = np.log(pga_g)
+        return self.probability_lognormal(sites, ln, 0.0)
 
     def probability_lognormal(
         self, sites: SiteInputs, ln_pga_median: ArrayLike, sigma_ln: ArrayLike
