@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -27,22 +28,15 @@ def best_time(func, repeat: int) -> float:
     return best
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=10_000_000)
-    parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--smoke", action="store_true", help="10^4 points, one repeat (tests)")
-    args = parser.parse_args(argv)
-    if args.smoke:
-        args.n, args.repeat = 10_000, 1
-    n = args.n
+def kernels(n: int) -> dict[str, Callable[[], np.ndarray]]:
+    """The timed calls by name, on ``n`` random points (seed 0), the triad first."""
     rng = np.random.default_rng(0)
     a, b, c = (rng.random(n) for _ in range(3))
     distance = rng.uniform(0.0, 999.0, n)  # epicentral km, all inside eq 7's domain
     depth = rng.uniform(0.0, 30.0, n)  # H [m]
     dry = rng.uniform(0.0, 10.0, n)  # L [m]
 
-    cases = {
+    return {
         "triad a*b+c (baseline)": lambda: a * b + c,
         "magnitude_limit (eq 8), 15 km source": lambda: seismic.magnitude_limit(
             distance, 0.2, 2650.0, depth_km=15.0, errors="nan"
@@ -54,6 +48,18 @@ def main(argv: list[str] | None = None) -> int:
             0.2, 2650.0, dry, depth, errors="nan"
         ),
     }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10_000_000)
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--smoke", action="store_true", help="10^4 points, one repeat (tests)")
+    args = parser.parse_args(argv)
+    if args.smoke:
+        args.n, args.repeat = 10_000, 1
+    n = args.n
+    cases = kernels(n)
     for func in cases.values():  # warm up (page faults of the first allocation, imports)
         func()
     times = dict.fromkeys(cases, np.inf)

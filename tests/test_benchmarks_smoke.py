@@ -50,6 +50,13 @@ def _positive(value: float, what: str) -> None:
     assert value > 0, f"{what} = {value}: not > 0"
 
 
+def _timing(value: float, what: str) -> None:
+    """A rate or ratio of timings printed to fixed decimals: finite and not negative (on a
+    loaded machine one preempted run can round a ratio to 0.0)."""
+    assert math.isfinite(value), f"{what} = {value}: not finite"
+    assert value >= 0, f"{what} = {value}: negative"
+
+
 def _groups(pattern: str, out: str) -> tuple[str, ...]:
     """The groups of the first match of ``pattern`` (multiline) in the output."""
     m = re.search(pattern, out, re.M)
@@ -88,8 +95,21 @@ def _table(tables, prefix: str, k: int = 0) -> list[dict[str, str]]:
 
 # ------------------------------------------------------------------------------- theory_bench
 def check_theory(module, out: str) -> None:
-    """n is the smoke size; the four kernels, each with a finite positive time, rate and
-    ratio to the triad, which is 1 against itself."""
+    """n is the smoke size; the four kernels, each with a finite time, rate and ratio to the
+    triad (1 against itself); the timed calls compute on every point (no NaN path of
+    ``errors="nan"``): eq 8's limit is higher for the 15 km source than at the surface, and
+    eq 3a's Γ_L lies between the saturated μ(ρ_g − ρ_w)/ρ_g and the dry μ."""
+    import numpy as np
+
+    values = {name: func() for name, func in module.kernels(10_000).items()}
+    for name, v in values.items():
+        assert v.shape == (10_000,), name
+        assert np.isfinite(v).all(), name
+    deep = values["magnitude_limit (eq 8), 15 km source"]
+    assert (deep >= values["magnitude_limit (eq 8), surface source"]).all()
+    gamma_l = values["gamma_l_dry_layer (eq 3a)"]
+    assert gamma_l.min() >= 0.2 * 1650.0 / 2650.0 - 1e-12
+    assert gamma_l.max() <= 0.2 + 1e-12
     assert re.search(r"^n = 1e\+04 float64 points, best of 1$", out, re.M), out
     rows = {}
     for line in out.splitlines():
@@ -102,10 +122,11 @@ def check_theory(module, out: str) -> None:
         "magnitude_limit (eq 8), surface source",
         "gamma_l_dry_layer (eq 3a)",
     ]
+    assert list(rows) == list(values)
     for name, (seconds, rate, ratio) in rows.items():
         assert seconds >= 0.0, name
-        _positive(rate, f"{name} Mpoints/s")
-        _positive(ratio, f"{name} ratio to triad")
+        _timing(rate, f"{name} Mpoints/s")
+        _timing(ratio, f"{name} ratio to triad")
     assert rows["triad a*b+c (baseline)"][2] == 1.0
 
 
@@ -124,10 +145,10 @@ def check_records(module, out: str) -> None:
         got = _groups(r"^(\d+) K-NET/KiK-net files, (\d+) records", out)
         assert tuple(map(int, got)) == (len(files), len(sensors))
         (rate,) = _groups(r"full metric set \+ theory :\s+\S+ s\s+(\S+) records/s", out)
-        _positive(float(rate), "seisliq records/s")
+        _timing(float(rate), "seisliq records/s")
         if "SKIP gmprocess: not installed" not in out:
             (ratio,) = _groups(r"ratio, seisliq over gmprocess records/s: (\S+)x", out)
-            _positive(float(ratio), "records/s ratio to gmprocess")
+            _timing(float(ratio), "records/s ratio to gmprocess")
             agree = _groups(r"PGA within (\S+) %, PGV within (\S+) %", out)
             assert all(math.isfinite(float(x)) for x in agree), out
     if not module.DEFAULT_WORLD.is_dir():
@@ -145,7 +166,7 @@ def check_records(module, out: str) -> None:
     for fmt, (n_files, n_read, rate) in seen.items():
         spectra = sum(f.suffix.upper() == ".V3" for f in expected[fmt])
         assert (n_files, n_read) == (len(expected[fmt]), len(expected[fmt]) - spectra), fmt
-        _positive(rate, f"{fmt} files/s")
+        _timing(rate, f"{fmt} files/s")
 
 
 # -------------------------------------------------------------------------------- maps_bench
@@ -166,8 +187,9 @@ def check_maps(module, out: str) -> None:
     ]
     for r in rows:
         assert r["cells"] == cells
-        for col in ("cells/s", "× triad", "floor × triad", "CPU × triad"):
-            _positive(_num(r[col]), f"throughput {r['mode']} {col}")
+        _positive(_num(r["cells/s"]), f"throughput {r['mode']} cells/s")
+        for col in ("× triad", "floor × triad", "CPU × triad"):
+            _timing(_num(r[col]), f"throughput {r['mode']} {col}")
     rows = _table(tables, "Minimal hazard product")
     got = [(r["variables"], r["threads"]) for r in rows]
     assert got == [(k, t) for k in module.MINIMAL_SELECTIONS for t in ("default", "1")] + [
@@ -175,8 +197,8 @@ def check_maps(module, out: str) -> None:
     ]
     for r in rows:
         assert r["cells"] == cells
-        _positive(_num(r["× triad"]), f"minimal {r['variables']} × triad")
-        _positive(_num(r["CPU × triad"]), f"minimal {r['variables']} CPU × triad")
+        _timing(_num(r["× triad"]), f"minimal {r['variables']} × triad")
+        _timing(_num(r["CPU × triad"]), f"minimal {r['variables']} CPU × triad")
 
     # pruning: the pruned map's flags equal the full map's everywhere (the benchmark's own
     # check); 40×30 and 50×40 cells at the smoke resolutions; the reach of eq 8 shrinks as
@@ -189,7 +211,7 @@ def check_maps(module, out: str) -> None:
     assert 0 < reach["sand"] < reach["clay"]
     for r in rows:
         assert 0.0 <= _num(r["cells pruned"]) <= 1.0
-        _positive(_num(r["speed-up"]), "pruning speed-up")
+        _timing(_num(r["speed-up"]), "pruning speed-up")
 
     # grid.xml ingest: the 50×50 synthetic grid; against mapio (when installed) the same PGA
     assert "## ShakeMap grid.xml ingest (50×50 = 2.5e+03 nodes)" in out
@@ -233,12 +255,12 @@ def check_maps(module, out: str) -> None:
         (r,) = _table(tables, "GMM route against OpenQuake")
         assert r["sites"] == "500"
         assert _num(r["max rel. diff"]) < 1e-5
-        _positive(_num(r["ratio"]), "GMM ratio to the engine")
+        _timing(_num(r["ratio"]), "GMM ratio to the engine")
 
     # the probability kernel: the smoke size, a finite ratio
     (r,) = _table(tables, "Probability kernel")
     assert r["cells"] == "1e+04"
-    _positive(_num(r["× triad"]), "probability kernel × triad")
+    _timing(_num(r["× triad"]), "probability kernel × triad")
 
     # quadrature nodes: the error falls with the nodes, and 7 nodes (the default) meet
     # docs/maps.md's bounds: 1e-4 with L uncertain alone, 1.1e-3 with both depths
@@ -360,7 +382,7 @@ def check_hazard(module, out: str) -> None:
             assert _num(r["max rel. diff vs expected CSV"]) < 1e-2, r
         for col in ("seisliq [s]", "engine [s]"):
             if r[col]:
-                _positive(_num(r[col]), f"{case} {col}")
+                _timing(_num(r[col]), f"{case} {col}")
     expected = {c: _job_sites(qa_case_dir(c) / "job.ini") for c in module.QA_CASES[:2]}
     expected["seisliq small_model"] = _job_sites(
         module.REPO / "tests" / "data" / "hazard" / "job_small.ini"
@@ -378,7 +400,7 @@ def check_hazard(module, out: str) -> None:
     assert len(rows) == 6
     for r in rows:
         _positive(_num(r["sites x ruptures / s"]), r["run"])
-        _positive(_num(r["ratio to the engine"]), r["run"])
+        _timing(_num(r["ratio to the engine"]), r["run"])
     unpruned, speed_pairs = map(int, _groups(r"seisliq pairs: unpruned (\d+), pruned (\d+);", out))
     assert 0 < speed_pairs <= unpruned
 
