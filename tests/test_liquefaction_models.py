@@ -416,6 +416,46 @@ def test_median_mode_and_zero_sigma(cali):
         probability_given_shaking(zhu, cali, ln, 0.5, 7.0, mode="integrate", nodes=0)
 
 
+@pytest.mark.parametrize("name", ["HazusLiquefaction", "RashidianBaise2020Liquefaction"])
+def test_truncated_shaking(name, cali):
+    """truncation t: the expectation over the normal truncated to [-t, t], renormalised (the
+    engine's truncation_level), against quad_vec on [-t, t] over the mass Φ(t) - Φ(-t)."""
+    from scipy.integrate import quad_vec
+    from scipy.special import ndtr
+
+    model = get_model(name)
+    s = site_inputs(model, cali)
+    ln = np.log(np.full(s.n, 0.15))
+    m = np.full(s.n, 7.0)
+    t, sig = 2.0, 0.6
+    p = probability_given_shaking(model, s, ln, sig, 7.0, "integrate", 12, ln_pgv_median=ln,
+                                  sigma_ln_pgv=sig, truncation=t)  # fmt: skip
+    need = model.intensity
+
+    def f(x):
+        a = np.exp(ln + sig * x)
+        q = model.evaluate(s, a if "PGA" in need else None, m, a if "PGV" in need else None)
+        return q * math.exp(-0.5 * x * x) / math.sqrt(2 * math.pi)
+
+    pts = [float((math.log(0.1) - ln[0]) / sig), float((math.log(0.03) - ln[0]) / sig)]
+    for b in model.breakpoints(s).get("PGA", np.empty((0, 0))).ravel():
+        if np.isfinite(b):
+            pts.append(float((math.log(b) - ln[0]) / sig))
+    pts = sorted({x for x in pts if abs(x) < t})
+    ref = quad_vec(f, -t, t, epsabs=1e-13, epsrel=0, limit=2000, points=pts)[0]
+    ref /= ndtr(t) - ndtr(-t)
+    np.testing.assert_allclose(p, ref, rtol=0, atol=1e-10)
+    untruncated = probability_given_shaking(model, s, ln, sig, 7.0, "integrate",
+                                            ln_pgv_median=ln, sigma_ln_pgv=sig)  # fmt: skip
+    assert np.max(np.abs(p - untruncated)) > 1e-3  # the truncation matters at 2 σ
+    at_zero = probability_given_shaking(model, s, ln, sig, 7.0, "integrate", ln_pgv_median=ln,
+                                        sigma_ln_pgv=sig, truncation=0)  # fmt: skip
+    np.testing.assert_array_equal(at_zero, model.probability(s, 0.15, 7.0, 0.15))
+    with pytest.raises(ValueError, match="truncation out of domain: allowed 0 to 8"):
+        probability_given_shaking(model, s, ln, sig, 7.0, "integrate", ln_pgv_median=ln,
+                                  sigma_ln_pgv=sig, truncation=-1)  # fmt: skip
+
+
 # ------------------------------------------------------------------------------- buoyancy
 def test_buoyancy_equals_liquefaction_probability(cali):
     model = get_model("buoyancy")
@@ -435,6 +475,8 @@ def test_buoyancy_equals_liquefaction_probability(cali):
     s = site_inputs(model, cali)
     quad = _quadrature(model, s, pga, np.full(pga.shape, sig), None, None, None, pga.shape, 12)
     np.testing.assert_allclose(quad, ref_s, rtol=0, atol=1e-9)
+    at_8 = probability_given_shaking(model, s, ln, sig, truncation=8.0, nodes=12)
+    np.testing.assert_allclose(at_8, ref_s, rtol=0, atol=1e-9)  # truncated: the quadrature
 
 
 def test_buoyancy_site_columns_and_dry_contact():

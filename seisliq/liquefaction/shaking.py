@@ -11,6 +11,8 @@ the integral the buoyancy model always makes (its default): for ``buoyancy`` it 
 form of :func:`seisliq.probability.liquefaction_probability` (σ and σ_μ combine exactly); for
 the other models a quadrature. One standard normal z drives PGA and PGV together (their
 residuals taken fully correlated, ρ = 1: a model that needs both sees one shaking, not two).
+``truncation`` t integrates z over [-t, t] renormalised, as OpenQuake truncates its GMMs
+(``truncation_level``; t = 0 is the median): then buoyancy too goes through the quadrature.
 
 The quadrature: z on [-8, 8] (the mass outside is 1.2e-15), cut into panels at every even z and
 at the z where the model's P(liq | IM) jumps or kinks (:meth:`breakpoints`: e.g. PGA = 0.1 g
@@ -113,6 +115,7 @@ def probability_given_shaking(
     *,
     ln_pgv_median: ArrayLike | None = None,
     sigma_ln_pgv: ArrayLike | None = None,
+    truncation: float | None = None,
 ) -> NDArray[np.float64]:
     r"""P(liq | site) under lognormal shaking (module docstring).
 
@@ -126,6 +129,9 @@ def probability_given_shaking(
     mode : ``"integrate"`` or ``"median"``; None: the model's ``default_shaking_sigma``
     nodes : Gauss-Legendre nodes per panel of the quadrature (module docstring: its error)
     ln_pgv_median, sigma_ln_pgv : the same for PGV [ln m s-1], for the models that need PGV
+    truncation : the shaking's truncation level [σ], 0 to 8: z is integrated over
+                 [-truncation, truncation] and renormalised (OpenQuake's ``truncation_level``;
+                 0 is the median); None: untruncated (±8, the closed form for buoyancy)
 
     Returns
     -------
@@ -155,13 +161,25 @@ def probability_given_shaking(
         if sigma_ln_pgv is None:
             raise LiquefactionInputError(f"{model.name} needs sigma_ln_pgv (of ln PGV)")
         sig_v = _sigma("sigma_ln_pgv", sigma_ln_pgv, shape)
-    if mode == "median":
+    zmax = Z_MAX
+    if truncation is not None:
+        try:
+            zmax = float(truncation)
+        except (TypeError, ValueError):
+            raise LiquefactionInputError(
+                f"truncation must be a number, got {truncation!r}"
+            ) from None
+        if not (0 <= zmax <= Z_MAX):
+            raise LiquefactionInputError(
+                f"truncation out of domain: allowed 0 to {Z_MAX:g} (sigma), got {truncation!r}"
+            )
+    if mode == "median" or zmax == 0:
         return model.evaluate(s, pga, m, pgv)
     closed = getattr(model, "probability_lognormal", None)
-    if closed is not None and set(need) == {"PGA"}:
+    if closed is not None and set(need) == {"PGA"} and truncation is None:
         with np.errstate(divide="ignore"):
             return closed(s, np.log(pga), sig)
-    return _quadrature(model, s, pga, sig, m, pgv, sig_v, shape, int(nodes))
+    return _quadrature(model, s, pga, sig, m, pgv, sig_v, shape, int(nodes), zmax)
 
 
 def panels(
@@ -170,26 +188,27 @@ def panels(
     medians: dict[str, NDArray[np.float64]],
     sigmas: dict[str, NDArray[np.float64]],
     nodes: int,
+    zmax: float = Z_MAX,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The quadrature's z nodes and weights, each (S, R, P, nodes), for medians and σ of
-    shape (S, R) keyed by intensity (module docstring)."""
+    shape (S, R) keyed by intensity, on [-zmax, zmax] (module docstring)."""
     shape = next(iter(medians.values())).shape
-    even = np.linspace(-Z_MAX, Z_MAX, UNIFORM_PANELS + 1)
+    even = np.linspace(-zmax, zmax, UNIFORM_PANELS + 1)
     cuts = [np.broadcast_to(even, shape + even.shape)]
     for im, b in model.breakpoints(sites).items():
         if im not in medians:
             continue
         with np.errstate(divide="ignore", invalid="ignore"):
             z = (np.log(b)[:, None, :] - np.log(medians[im])[..., None]) / sigmas[im][..., None]
-        cuts.append(np.clip(np.where(np.isfinite(z), z, Z_MAX), -Z_MAX, Z_MAX))
+        cuts.append(np.clip(np.where(np.isfinite(z), z, zmax), -zmax, zmax))
     c = np.sort(np.concatenate(cuts, axis=-1), axis=-1)
     a, b = c[..., :-1], c[..., 1:]
     x, w = np.polynomial.legendre.leggauss(nodes)
     half = 0.5 * (b - a)[..., None]
     z = 0.5 * (a + b)[..., None] + half * x
     weight = half * w * np.exp(-0.5 * z * z)
-    # normalised: a constant integrates exactly (σ = 0 is the median's value), and the
-    # 1.2e-15 of mass beyond ±Z_MAX is spread over the range
+    # normalised: a constant integrates exactly (σ = 0 is the median's value), and the mass
+    # beyond ±zmax (1.2e-15 untruncated) is spread over the range: the truncated normal
     return z, weight / np.sum(weight, axis=(-2, -1), keepdims=True)
 
 
@@ -197,7 +216,9 @@ def _at_nodes(median, sigma, z):
     return median[..., None, None] * np.exp(sigma[..., None, None] * z)
 
 
-def _quadrature(model, s, pga, sig, m, pgv, sig_v, shape, nodes) -> NDArray[np.float64]:
+def _quadrature(
+    model, s, pga, sig, m, pgv, sig_v, shape, nodes, zmax=Z_MAX
+) -> NDArray[np.float64]:
     S = s.n
 
     def two(a):
@@ -215,7 +236,7 @@ def _quadrature(model, s, pga, sig, m, pgv, sig_v, shape, nodes) -> NDArray[np.f
             med["PGA"], sg["PGA"] = pga[:, sl], sig[:, sl]
         if pgv is not None:
             med["PGV"], sg["PGV"] = pgv[:, sl], sig_v[:, sl]
-        z, w = panels(model, s, med, sg, nodes)
+        z, w = panels(model, s, med, sg, nodes, zmax)
         nodes_shape = z.shape
         flat = (S, -1)
         with np.errstate(over="ignore", invalid="ignore"):
