@@ -457,7 +457,8 @@ def _flags(comps: list[Component]) -> list[str]:
         if lo == hi:
             flags.append(
                 f"{c.channel}: {DEAD_NOTE} (all {c.acceleration.size} samples equal "
-                f"{lo:g} m/s2): no shaking measured, its PGA of 0 is not a rigid soil's"
+                f"{lo:g} m/s2): no shaking measured, its PGA of 0 is no evidence of the "
+                "rigid regime"
             )
         short = longest - spans[c.channel]
         if short > max(SPAN_SHORTFALL_S, SPAN_SHORTFALL_FRACTION * longest):
