@@ -50,10 +50,12 @@ def _load(name: str) -> dict:
     return json.loads(path.read_text())
 
 
-def _close(now: float, ref: float, rtol: float = gen.MAP_RTOL) -> bool:
+def _close(now: float, ref: float, rtol: float = gen.MAP_RTOL, floor: float = 0.0) -> bool:
+    """``now`` within ``rtol`` of ``ref``, relative to the larger of the two values and
+    ``floor`` (for values near zero that are differences of larger ones)."""
     if math.isnan(ref) or math.isnan(now):
         return math.isnan(ref) and math.isnan(now)
-    return now == ref or abs(now - ref) <= rtol * max(abs(ref), abs(now))
+    return now == ref or abs(now - ref) <= rtol * max(abs(ref), abs(now), floor)
 
 
 @pytest.fixture(scope="module")
@@ -115,9 +117,15 @@ def test_default_map_variables_match_the_reference():
         assert got["sample_index"] == entry["sample_index"]
         assert got["nan_count"] == entry["nan_count"], f"{name}: NaN cells differ"
         assert got["nan_mask_sha256"] == entry["nan_mask_sha256"], f"{name}: NaN cells moved"
+        # relative 1e-12 of each value, or of 1 % of the variable's largest value: a value
+        # near zero that is a difference (magnitude_margin = limit - Mw) carries the rounding
+        # of its operands (measured with numba for Haswell and Nehalem and NumPy without
+        # AVX-512: 2.4e-10 relative at a margin near 0, 1.2e-15 of the largest margin)
+        stats = gen.unhex(entry["stats"])
+        floor = 1e-2 * float(np.nanmax(np.abs(stats[1:]))) if np.isfinite(stats).any() else 0
         for what in ("sample", "stats"):
             a, b = gen.unhex(got[what]), gen.unhex(entry[what])
-            bad = [i for i in range(len(b)) if not _close(a[i], b[i])]
+            bad = [i for i in range(len(b)) if not _close(a[i], b[i], floor=floor)]
             assert not bad, f"{name}: {what}[{bad[0]}] = {a[bad[0]]!r}, reference {b[bad[0]]!r}"
 
 
@@ -189,3 +197,27 @@ def test_catalog_check_json_matches():
     now = json.loads(gen.catalog_json())
     assert set(now) - set(ref) <= added
     _json_match({k: now[k] for k in ref}, ref)
+
+
+@pytest.mark.slow
+def test_the_map_reference_holds_for_other_cpus(tmp_path):
+    # numba compiled for Nehalem (no AVX) and NumPy without its AVX2/AVX-512 loops, as on an
+    # older x86-64 CPU: the map differs from this machine's in the last bits of 8 variables
+    # (measured: up to 3.8e-15 relative) and still matches the committed reference
+    import subprocess
+
+    env = {
+        **os.environ,
+        "NUMBA_CPU_NAME": "nehalem",
+        "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+        "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR",
+    }
+    test = f"{Path(__file__).resolve()}::test_default_map_variables_match_the_reference"
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", test],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stdout[-2000:]

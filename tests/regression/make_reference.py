@@ -21,9 +21,12 @@ references are therefore compared with tolerances that the generator derives and
   are checked to ~1e-14 and the late ones only to the chaotic spread (a factor 4 above it);
   strict mode checks every bit.
 - Map variables: a fixed sample of cells (``MAP_SAMPLE`` per variable), the count of NaN cells,
-  the NaN-aware sum, min and max, compared at relative ``MAP_RTOL`` (eqs 5-8 are a chain of
-  about twenty operations, each within a few ulp on any CPU: 1e-15; 1e-12 leaves a factor
-  1000); integer variables exactly.
+  the NaN-aware sum, min and max, compared at relative ``MAP_RTOL`` of each value or of 1 % of
+  the variable's largest value (eqs 5-8 are a chain of about twenty operations, each within a
+  few ulp on any CPU; measured on the whole default map with numba compiled for Haswell and
+  for Nehalem and NumPy without AVX-512, against this AVX-512 machine: at most 3.8e-15
+  relative, and 1.2e-15 of the largest value for magnitude_margin, a difference that is near
+  zero at some cells); integer variables exactly.
 - The records table and the catalog check: numbers at relative ``MAP_RTOL``, text exactly.
 
 Strict mode, for refactors on one machine: ``python tests/regression/make_reference.py --out
