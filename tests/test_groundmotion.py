@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 
 from seisliq import seismic
 from seisliq.events import Event
-from seisliq.groundmotion import Shaking
+from seisliq.groundmotion import ShakingField as Shaking
 from seisliq.groundmotion.gmm import (
     MAGNITUDE_RANGES,
     STANDARD_GRAVITY,
@@ -106,6 +106,12 @@ def test_gmm_errors_name_the_input():
         load_gmm("AfshariStewart2016")  # a duration model
     with pytest.raises(ValueError, match="needs arguments"):
         load_gmm("NGAEastGMPETotalSigma")
+    # hazardlib's TOML specs (which open table files by name) are not model names
+    for spec in ('[GMPETable]\ngmpe_table = "Wcrust_rjb_med.hdf5"', "[BooreEtAl2014]", "a/b"):
+        with pytest.raises(ValueError, match="not a ground-motion model name"):
+            load_gmm(spec)
+    with pytest.raises(ValueError, match="GMPETable needs arguments"):
+        load_gmm("GMPETable")
 
 
 def test_nan_vs30_gives_no_shaking_not_a_crash():

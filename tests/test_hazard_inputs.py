@@ -207,3 +207,56 @@ def test_embedded_model_keeps_the_rates_near_the_box():
     # the MFD of each source integrates its cell's rate of M >= Mmin (bins to Mmax)
     assert_allclose(total, g.rate[idx].sum(), rtol=1e-6)
     assert set(model.trts) <= {"Active Shallow Crust", "Subduction IntraSlab"}
+
+
+# ------------------------------------------------------------------- sizes before building
+@pytest.mark.parametrize(("mesh", "area"), [(5.0, 10.0), (1.0, 2.0)])
+def test_size_estimate_counts_hazardlibs_ruptures(mesh, area):
+    """The ruptures and point sources counted from the NRML nodes, before hazardlib builds
+    anything, are hazardlib's own counts within 25 % (exact for points and simple faults)."""
+    from seisliq.hazard.budget import nrml_sizes
+    from seisliq.hazard.integrate import split_sources
+    from seisliq.hazard.sources import _hazardlib_nrml
+
+    nrml, _ = _hazardlib_nrml()  # hazardlib imported as seisliq does (its warnings absorbed)
+
+    path = DATA / "small_model.xml"
+    [root] = nrml.read(str(path))
+    sizes = {
+        s.source_id: s
+        for s in nrml_sizes(root, rupture_mesh_spacing=mesh, complex_fault_mesh_spacing=None,
+                            width_of_mfd_bin=0.1, area_source_discretization=area)
+    }  # fmt: skip
+    model = read_nrml(path, rupture_mesh_spacing=mesh, area_source_discretization=area)
+    for _, src in model.sources():
+        got = sizes[src.source_id].ruptures
+        assert got == pytest.approx(src.count_ruptures(), rel=0.25), src.source_id
+    assert sizes["pt"].ruptures == 80  # 20 bins x 2 planes x 2 depths
+    fault = next(s for _, s in model.sources() if s.source_id == "fault")
+    assert sizes["fault"].ruptures == fault.count_ruptures()
+    n_points = len(split_sources(model.subset(["area"]))["Active Shallow Crust"])
+    assert sizes["area"].points == pytest.approx(n_points, rel=0.25)
+
+
+def test_size_estimate_grows_as_the_mesh_shrinks_and_is_refused_past_the_budget():
+    from seisliq.hazard.budget import BASE_BYTES, Budget, nrml_sizes
+    from seisliq.hazard.sources import _hazardlib_nrml
+
+    nrml, _ = _hazardlib_nrml()
+
+    [root] = nrml.read(str(DATA / "small_model.xml"))
+
+    def est(mesh):
+        sizes = nrml_sizes(root, rupture_mesh_spacing=mesh, complex_fault_mesh_spacing=None,
+                           width_of_mfd_bin=0.1, area_source_discretization=10.0)  # fmt: skip
+        return sizes, Budget(sites=4).estimate(sizes)
+
+    _, coarse = est(5.0)
+    sizes, fine = est(0.5)
+    # the fault ruptures' meshes grow as 1/s^4: 0.5 km holds ~0.8 GiB of them (measured 0.87)
+    assert fine.driver == "fault ruptures"
+    assert 0.5 < (fine.bytes - coarse.bytes) / 2**30 < 1.5
+    assert coarse.bytes < BASE_BYTES + (64 << 20)
+    Budget(memory=4 << 30, sites=4).check(sizes, "m")
+    with pytest.raises(ValueError, match=r"m: about 1\.\d+ GiB of memory for .* ruptures on 4 "):
+        Budget(memory=1 << 30, sites=4).check(sizes, "m")

@@ -332,7 +332,12 @@ def summary(result) -> str:
         f"pairs in {st['seconds']:.1f} s ({st['tiles']} tile(s), "
         f"{st['tiles_from_checkpoint']} from a checkpoint), {st['realizations']} realizations",
     ]
-    if ok.any():
+    if ok.any() and not np.any(result.rate[ok] > 0):
+        lines.append(
+            "rate: 0 at every site (no rupture reaches the liquefaction threshold within the "
+            "integration distance)"
+        )
+    elif ok.any():
         r = result.rate[ok]
         T = result.settings.investigation_time
         k = int(np.flatnonzero(ok)[np.argmax(r)])

@@ -59,7 +59,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..events import Event
-from . import Shaking
+from . import ShakingField as Shaking
 from .vectorized import vectorized_gmm_helpers
 
 __all__ = [
@@ -117,6 +117,9 @@ def _hazardlib():
     """hazardlib's ``valid`` module, imported once. Some of its model modules open their
     coefficient files at import without closing them (bora_2019, kotha_2016): the warnings
     their garbage collection raises are absorbed here, once, instead of surfacing later."""
+    global _VALID
+    if _VALID is not None:
+        return _VALID
     import gc
     import warnings
 
@@ -130,7 +133,11 @@ def _hazardlib():
                 "README says (pip install --no-deps openquake-engine, then seisliq)"
             ) from exc
         gc.collect()
+    _VALID = valid
     return valid
+
+
+_VALID = None  # hazardlib's ``valid`` once imported (the collection above runs once)
 
 
 def load_gmm(name: str):
@@ -160,8 +167,8 @@ def load_gmm(name: str):
     except Exception as exc:  # a model that needs arguments (tables, branches) or files
         text = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(
-            f"gmm: {name} cannot be built without arguments ({type(exc).__name__}: {text}); "
-            "choose a model that takes none"
+            f"gmm: {name} needs arguments seisliq does not give it ({type(exc).__name__}: "
+            f"{text}); choose a model that takes none"
         ) from None
     imts = {i.__name__ for i in gsim.DEFINED_FOR_INTENSITY_MEASURE_TYPES}
     if "PGA" not in imts:

@@ -119,13 +119,14 @@ class Budget:
         per_tile = max(1, min(self.sites, self.tile_sites))
         points = sum(s.points for s in sizes) * POINT_SOURCE_BYTES
         ruptures = sum(s.ruptures for s in sizes)
-        fault, pairs, largest = 0.0, 0.0, None
+        fault, pairs, largest, most = 0.0, 0.0, None, -1.0
         for s in sizes:
             f = (s.ruptures if s.points == 0 else 0) * RUPTURE_BYTES
             f += (s.rupture_points + s.mesh_points) * MESH_POINT_BYTES
             p = s.split_ruptures * per_tile * PAIR_BYTES
-            if largest is None or f + p > fault + pairs:
-                largest = s
+            own = s.points * POINT_SOURCE_BYTES + f + p
+            if own > most:
+                largest, most = s, own
             fault, pairs = max(fault, f), max(pairs, p)
         pairs += min(self.block, ruptures * per_tile) * PAIR_BYTES
         sites = self.sites * SITE_BYTES

@@ -1,0 +1,297 @@
+"""Hostile inputs of ``seisliq hazard`` (issue 22): NRML files with entities, implausible
+values, duplicate ids or discretisations that would eat the machine; site lists with repeated
+columns or of absurd size; contradictory options; ``--gmm`` specs that are not model names.
+Each ends in one line naming the input, before any hazard computation, and writes nothing."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from hostile import run_cli
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "hazard"
+ONE = (DATA / "one_point.xml").read_text()
+SMALL = (DATA / "small_model.xml").read_text()
+GR = ONE.replace(
+    '<incrementalMFD minMag="6.5" binWidth="0.1">\n        <occurRates>0.01</occurRates>\n'
+    "      </incrementalMFD>",
+    '<truncGutenbergRichterMFD aValue="3.0" bValue="1.0" minMag="5.0" maxMag="7.0"/>',
+)
+SITES = "name,lon,lat,mu,rho_g,water_table_depth,layer_depth\na,0.1,0.0,0.2,2650,0.0,10.0\n"
+
+
+def _files(tmp_path: Path, model: str, sites: str = SITES) -> tuple[Path, Path, Path]:
+    m, s = tmp_path / "model.xml", tmp_path / "sites.csv"
+    m.write_text(model)
+    s.write_text(sites)
+    return m, s, tmp_path / "hz.nc"
+
+
+def _refused(tmp_path, capsys, model, extra=(), sites=SITES) -> str:
+    m, s, out = _files(tmp_path, model, sites)
+    rc, _, err = run_cli(
+        ["hazard", "--source-model", str(m), "--sites", str(s), "-o", str(out), *extra], capsys
+    )
+    assert rc == 2, err
+    assert not out.exists()
+    return err
+
+
+# ------------------------------------------------------------------ NRML values and structure
+def _rate(v):
+    return ONE.replace("<occurRates>0.01", f"<occurRates>{v}")
+
+
+def _case(name, model, *needles):
+    return pytest.param(model, needles or None, id=name)
+
+
+@pytest.mark.parametrize(
+    ("model", "needles"),
+    [
+        *[
+            _case(f"rate-{v}", _rate(v), "'p1'", "occurrence rate inf")
+            for v in ("inf", "+inf", "Infinity")
+        ],
+        *[
+            _case(f"rate-1e{k}", _rate(f"1e{k}"), "'p1'", f"{10.0**k:.3g}", "whole Earth")
+            for k in (8, 20, 300)
+        ],
+        _case("rate-negative", _rate("-0.01"), "occurRates", "-0.01"),
+        _case("rate-nan", _rate("nan"), "incrementalMFD"),
+        *[
+            _case(f"a-{a}", GR.replace('aValue="3.0"', f'aValue="{a}"'), "'p1'", f"a-value {a}")
+            for a in ("12", "300", "400")
+        ],
+        _case("b-nan", GR.replace('bValue="1.0"', 'bValue="nan"'), "'p1'", "b-value nan"),
+        _case(
+            "mmax-15",
+            GR.replace('maxMag="7.0"', 'maxMag="15"'),
+            "'p1'",
+            "magnitude 10.05",
+            "0..10",
+        ),
+        _case("m-12", ONE.replace('minMag="6.5"', 'minMag="12"'), "'p1'", "magnitude 12"),
+        _case("m-negative", ONE.replace('minMag="6.5"', 'minMag="-1"'), "minMag", "-1"),
+        *[
+            _case(
+                f"lsd-{d}",
+                ONE.replace("<lowerSeismoDepth>30.0", f"<lowerSeismoDepth>{d}"),
+                "'p1'",
+                "lower seismogenic depth",
+                "0..700 km",
+            )
+            for d in ("701", "1e9")
+        ],
+        _case(
+            "usd-negative",
+            ONE.replace("<upperSeismoDepth>0.0", "<upperSeismoDepth>-3"),
+            "upper seismogenic",
+        ),
+        _case(  # deep but plausible: accepted, and the run writes its product
+            "depth-690-accepted",
+            ONE.replace("<lowerSeismoDepth>30.0", "<lowerSeismoDepth>700").replace(
+                'depth="10.0"', 'depth="690"'
+            ),
+        ),
+        *[
+            _case(f"pos-{xy}", ONE.replace("0.0 0.0</gml:pos>", f"{xy}</gml:pos>"), "pos")
+            for xy in ("0.0 141.5", "500 0.0", "0.0 -90.5")
+        ],
+        _case(
+            "trace-lat-95",
+            SMALL.replace("0.5 -0.5 0.7 0.4</gml:posList>", "0.5 -0.5 0.7 95.0</gml:posList>"),
+            "95",
+        ),
+        _case(
+            "edge-depth-900",
+            SMALL.replace("-0.3 0.45 20.0 0.3 0.45 20.0", "-0.3 0.45 20.0 0.3 0.45 900.0"),
+            "'cplx'",
+            "geometry depth 900",
+        ),
+    ],
+)
+def test_implausible_nrml_values_are_refused_naming_the_source(tmp_path, capsys, model, needles):
+    if needles is None:
+        m, s, out = _files(tmp_path, model)
+        rc, _, err = run_cli(
+            ["hazard", "--source-model", str(m), "--sites", str(s), "-o", str(out),
+             "--disagg", "none"], capsys,
+        )  # fmt: skip
+        assert rc == 0, err
+        assert out.stat().st_size > 0
+        return
+    err = _refused(tmp_path, capsys, model)
+    assert "model.xml" in err
+    for needle in needles:
+        assert needle in err, err
+
+
+@pytest.mark.parametrize("copies", [2, 3])
+def test_duplicate_source_id_is_refused(tmp_path, capsys, copies):
+    block = ONE[ONE.index("<pointSource") : ONE.index("</pointSource>") + len("</pointSource>")]
+    model = ONE.replace(block, "\n".join([block] * copies))
+    err = _refused(tmp_path, capsys, model)
+    assert "source id 'p1' appears more than once" in err
+
+
+@pytest.mark.parametrize(
+    "doctype",
+    [
+        '<!DOCTYPE nrml [<!ENTITY e "0.01">]>',
+        '<!DOCTYPE nrml [<!ENTITY x SYSTEM "file:///etc/passwd">]>',
+        '<!DOCTYPE nrml SYSTEM "http://example.invalid/nrml.dtd">',
+    ],
+)
+def test_nrml_with_entities_is_refused_before_parsing(tmp_path, capsys, doctype):
+    model = ONE.replace("<nrml ", f"{doctype}\n<nrml ", 1).replace("0.01<", "&e;<")
+    err = _refused(tmp_path, capsys, model)
+    assert "model.xml" in err
+    assert "entities" in err or "external DTD" in err
+
+
+def test_job_logic_tree_with_entities_is_refused(tmp_path):
+    from seisliq.hazard.oqjob import from_job_ini
+
+    for name in ("job_small.ini", "gmlt_small.xml", "small_model.xml"):
+        (tmp_path / name).write_text((DATA / name).read_text())
+    smlt = (DATA / "smlt_small.xml").read_text()
+    (tmp_path / "smlt_small.xml").write_text(
+        smlt.replace("<nrml ", '<!DOCTYPE nrml [<!ENTITY a "b">]>\n<nrml ', 1)
+    )
+    with pytest.raises(ValueError, match=r"source_model_logic_tree_file smlt_small.xml: .*entit"):
+        from_job_ini(tmp_path / "job_small.ini")
+
+
+# ---------------------------------------------------------------------- sizes before building
+@pytest.mark.parametrize(
+    ("option", "spacing", "source"),
+    [
+        ("--area-source-discretization", "0.01", "'area'"),
+        ("--area-source-discretization", "0.002", "'area'"),
+        ("--rupture-mesh-spacing", "0.05", "'cplx'"),
+        ("--rupture-mesh-spacing", "0.01", "'cplx'"),
+    ],
+)
+def test_fine_discretisation_is_refused_with_the_estimate(tmp_path, capsys, option, spacing,
+                                                          source):  # fmt: skip
+    t0 = time.perf_counter()
+    err = _refused(tmp_path, capsys, SMALL, [option, spacing])
+    assert time.perf_counter() - t0 < 3.0  # nothing was built
+    assert "iB of memory for" in err, err
+    assert "ruptures on 1 site(s)" in err
+    assert "budget of" in err
+    assert f"largest source {source}" in err
+    assert option in err
+
+
+def test_memory_budget_option_refuses_a_model_that_fits_the_default(tmp_path, capsys):
+    # the small model at a 0.5-km mesh: about 1.1 GiB (fault ruptures), under 4 GiB
+    err = _refused(tmp_path, capsys, SMALL, ["--rupture-mesh-spacing", "0.5", "--memory", "1G"])
+    assert "budget of 1 GiB" in err
+    assert "'cplx'" in err
+
+
+@pytest.mark.parametrize("column", ["lon", "lat", "mu", "water_table_depth", "name"])
+def test_sites_with_a_repeated_column_are_refused(tmp_path, capsys, column):
+    header, row = SITES.splitlines()
+    cols, vals = header.split(","), row.split(",")
+    i = cols.index(column)
+    sites = ",".join([*cols, column]) + "\n" + ",".join([*vals, vals[i]]) + "\n"
+    err = _refused(tmp_path, capsys, ONE, sites=sites)
+    assert f"column {column!r} appears 2 times" in err
+
+
+def test_huge_site_list_is_refused_before_it_is_read(tmp_path, capsys):
+    m, s, out = _files(tmp_path, ONE)
+    with s.open("r+b") as fh:  # a sparse 1 TiB file: reading it would never end
+        fh.truncate(1 << 40)
+    rc, _, err = run_cli(
+        ["hazard", "--source-model", str(m), "--sites", str(s), "-o", str(out)], capsys
+    )
+    assert rc == 2
+    assert "site list of 1 TiB" in err
+    assert "--memory" in err
+
+
+@pytest.mark.parametrize(
+    ("grid", "needle"),
+    [
+        (["--bbox=-180,-90,180,90", "--res", "0.01"], "at most 4e6"),
+        (["--bbox", "0,0,10,10", "--res", "0.01", "--memory", "600M"], "1,000,000 sites"),
+    ],
+)
+def test_absurd_grids_are_refused(tmp_path, capsys, grid, needle):
+    m = tmp_path / "model.xml"
+    m.write_text(ONE)
+    rc, _, err = run_cli(
+        ["hazard", "--source-model", str(m), *grid, "--no-land-mask", "-o",
+         str(tmp_path / "hz.nc")], capsys,
+    )  # fmt: skip
+    assert rc == 2
+    assert needle in err, err
+
+
+# ------------------------------------------------------------------------------- options
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--no-truncation", "--truncation-level", "2"], "--no-truncation contradicts"),
+        (["--no-truncation", "--truncation-level", "3"], "--no-truncation contradicts"),
+        (["--route", "paper", "--gmm", "BooreEtAl2014"], "--route paper contradicts --gmm"),
+        (["--paper-bias", "remove"], "--paper-bias contradicts --route gmm"),
+        (["--frequency-law", "records"], "--frequency-law contradicts --route gmm"),
+        (["--mu-sigma-ln", "0", "--mu-branches", "5"], "--mu-branches contradicts"),
+        (["--plot", "x.png", "--no-plot"], "--plot contradicts --no-plot"),
+        (["--bbox", "0,0,1,1"], "--sites contradicts --bbox"),
+        (["--res", "0.1"], "--sites contradicts --res"),
+        (["--water-table-depth", "2"], "--sites contradicts --water-table-depth"),
+        (["--layer-depth", "5"], "--sites contradicts --layer-depth"),
+        (["--vs30", "400"], "--sites contradicts --vs30"),
+        (["--layer-depth-sd", "1"], "--sites contradicts --layer-depth-sd"),
+        (["--no-land-mask"], "--sites contradicts --no-land-mask"),
+    ],
+)
+def test_contradictory_options_are_refused(tmp_path, capsys, extra, needle):
+    err = _refused(tmp_path, capsys, ONE, extra)
+    assert needle in err, err
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        '[GMPETable]\ngmpe_table = "Wcrust_rjb_med.hdf5"',
+        "[BooreEtAl2014]",
+        "BooreEtAl2014:0.5,[GMPETable]",
+        "../tables/model.hdf5",
+        "Boore Et Al",
+        "GMPETable",
+        "NoSuchModelEtAl2099",
+        "BooreEtAl2014:nan",
+        "BooreEtAl2014:0",
+        "BooreEtAl2014,BooreEtAl2014",
+    ],
+)
+def test_gmm_accepts_model_names_only(tmp_path, capsys, spec):
+    err = _refused(tmp_path, capsys, ONE, ["--gmm", spec])
+    assert "--gmm" in err, err
+
+
+def test_hazard_warnings_name_the_hazard_command(tmp_path, capsys, monkeypatch):
+    from seisliq.cli.hazard import _warn_if_remote
+    from seisliq.hazard import run
+
+    _warn_if_remote("tcp://192.0.2.1:8786")
+    assert capsys.readouterr().err.startswith("seisliq hazard: warning: --scheduler")
+    # a run estimated past LONG_RUN_SECONDS says so first, under this command's name
+    monkeypatch.setattr(run, "LONG_RUN_SECONDS", 0.0)
+    m, s, out = _files(tmp_path, ONE)
+    rc, _, err = run_cli(
+        ["hazard", "--source-model", str(m), "--sites", str(s), "-o", str(out),
+         "--disagg", "none", "--mu-branches", "1"], capsys,
+    )  # fmt: skip
+    assert rc == 0, err
+    assert err.startswith("seisliq hazard: warning: 1 ruptures on 1 sites: up to about"), err
+    assert "seisliq map" not in err
