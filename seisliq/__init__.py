@@ -4,7 +4,8 @@ After Clément, Toussaint & Aharonov, "Shake and sink: liquefaction without pres
 ``import seisliq`` is light: it loads the closed-form physics only (no numba compilation, no
 I/O libraries). Submodules: :mod:`seisliq.theory` (eqs 1–4, §3.2, §4.2–4.4, §7.1–7.2),
 :mod:`seisliq.seismic` (eqs 5–8), :mod:`seisliq.materials` (soil presets), and, imported on
-demand, ``seisliq.dem``, ``seisliq.records``, ``seisliq.maps``, ``seisliq.catalogs``.
+demand, ``seisliq.dem``, ``seisliq.records``, ``seisliq.maps``, ``seisliq.catalogs``,
+``seisliq.liquefaction`` (buoyancy beside OpenQuake's liquefaction models: docs/models.md).
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -222,8 +222,9 @@ def test_missing_column_names_model_and_column(cali):
     ("column", "value", "message"),
     [
         ("gwd", np.nan, r"site column 'gwd' row 5 \(1 = the first site\): nan out of domain "
-         r"\(allowed finite >= 0 <= 1000 m"),
-        ("vs30", -300.0, r"site column 'vs30' row 5 .*: -300 out of domain \(allowed finite > 0"),
+         r"\(allowed finite, 0 to 1000 m"),
+        ("vs30", -300.0, r"site column 'vs30' row 5 .*: -300 out of domain \(allowed finite, "
+         r"> 0 and <= 5000 m s-1"),
         ("vs30", 0.0, r"site column 'vs30' row 5 .*: 0 out of domain"),
         ("cti", np.inf, r"site column 'cti' row 5 .*: inf out of domain"),
         ("liq_susc_cat", "high", r"site column 'liq_susc_cat' row 5 .*'high' is not a category "

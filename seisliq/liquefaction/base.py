@@ -72,13 +72,20 @@ class Column:
     def allowed(self) -> str:
         if self.categories:
             return "one of " + ", ".join(self.categories)
-        parts = ["finite"]
-        if self.lower is not None:
-            parts.append(f"{'>' if self.lower_open else '>='} {self.lower:g}")
-        if self.upper is not None:
-            parts.append(f"<= {self.upper:g}")
-        unit = f" {self.unit}" if self.unit not in ("", "-") else ""
-        return " ".join(parts) + unit
+        lo, hi = self.lower, self.upper
+        if lo is not None and hi is not None:
+            rng = f"> {lo:g} and <= {hi:g}" if self.lower_open else f"{lo:g} to {hi:g}"
+        elif lo is not None:
+            rng = f"{'>' if self.lower_open else '>='} {lo:g}"
+        elif hi is not None:
+            rng = f"<= {hi:g}"
+        else:
+            rng = "any"
+        return f"finite, {rng}{self.unit_text}"
+
+    @property
+    def unit_text(self) -> str:
+        return f" {self.unit}" if self.unit not in ("", "-") else ""
 
 
 @dataclass(frozen=True)
@@ -283,7 +290,8 @@ def site_inputs(
         c = missing[0]
         more = f" (and {', '.join(m.name for m in missing[1:])})" if len(missing) > 1 else ""
         raise LiquefactionInputError(
-            f"{model.name} needs site column {c.name!r} ({c.description}, {c.unit}){more}; the "
+            f"{model.name} needs site column {c.name!r} ({c.description}"
+            f"{',' + c.unit_text if c.unit_text else ''}){more}; the "
             f"site table has: {', '.join(names) or 'no columns'}"
         )
     if n is None:

@@ -24,7 +24,7 @@ The binary class (``LiqOccur``: prob above the model's optimal cut) and the liqu
 extent (LSE, the percentage of a map cell with surface manifestations, Zhu et al. 2017 eq 2)
 are not taken. HAZUS's probability includes the map-unit proportion of its susceptibility
 category unless ``map_proportion_flag=False`` (the engine's default is True); without it,
-P = P(liq | PGA, cat) / (K_M K_w) may exceed 1 (K_M < 1 above Mw 7.5): seisliq caps it at 1
+P = P(liq | PGA, cat) / (K_M K_w) may exceed 1 (K_M < 1 above Mw 7.6): seisliq caps it at 1
 (and only there differs from OpenQuake).
 
 Parameters: ``model.with_params(**kw)`` takes the keyword arguments of the OpenQuake class
