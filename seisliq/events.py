@@ -306,7 +306,7 @@ def _naming(source: str, number: int, ident: str, unit: str):
     naming the catalog, the event's place in it (``unit`` number) and its id."""
     try:
         yield
-    except (ValueError, TypeError, KeyError, IndexError) as exc:
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError) as exc:
         who = f"{unit} {number}" + (f" (id {ident!r})" if ident else "")
         why = str(exc) if not isinstance(exc, KeyError) else f"missing {exc}"
         raise ValueError(f"catalog {source}, {who}: {why}") from None
@@ -329,9 +329,11 @@ def _unique_ids(events: list[Event], source: str) -> list[Event]:
 
 
 def _from_json(obj, source: str) -> list[Event]:
-    if isinstance(obj, dict) and obj.get("type") not in ("FeatureCollection", "Feature"):
+    if isinstance(obj, dict) and obj.get("type") != "FeatureCollection":
         with _naming(source, 1, _json_id(obj), "event"):
             return _json_events(obj, source)
+    if not isinstance(obj, dict | list):
+        raise ValueError(f"event JSON {source}: not an object or a list of objects")
     return _unique_ids(_json_events(obj, source), source)
 
 
@@ -472,13 +474,20 @@ def read_catalog(path: str | Path, memory: int | None = None) -> list[Event]:
         raise ValueError(f"catalog {path}: {exc.strerror or exc}") from None
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        return _from_csv(path)
+        try:
+            return _from_csv(path)
+        except UnicodeDecodeError:
+            raise ValueError(f"catalog CSV {path}: not UTF-8 text") from None
+        except csv.Error as exc:
+            raise ValueError(f"catalog CSV {path}: {exc}") from None
     if suffix in (".json", ".geojson"):
         try:
             obj = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(f"event JSON {path}: {exc}") from exc
-        return _from_json(obj, str(path))
+            return _from_json(obj, str(path))
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"event JSON {path}: {exc}") from None
+        except RecursionError:
+            raise ValueError(f"event JSON {path}: nested too deeply to be a catalog") from None
     from obspy import read_events
 
     from ._xml import check_xml

@@ -607,3 +607,24 @@ def test_a_multichannel_mseed_is_sized_by_its_longest_channel(tmp_path):
         [path], get_soil("clay"), user_units=SI, memory=record_bytes(30_000, 90_000)
     )
     assert ok.records["channels"].tolist() == ["HNE,HNN,HNZ"]
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "why"),
+    [
+        ("deep.json", b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+        ("cut.json", b'[{"id": "a", "time": "2020-01-01", "lat": 3', "Expecting"),
+        ("number.json", b"5", "not an object or a list of objects"),
+        ("empty.json", b"", "Expecting value"),
+        ("latin1.csv", b"id,time,latitude,longitude,depth\n\xff,2020-01-01,1,2,3\n", "UTF-8"),
+        ("wide.csv", CSV_HEAD.encode() + b"a," + b"x" * 200_000 + b"\n", "field limit"),
+        ("nocol.csv", b"id,when\n1,2\n", "no column 'time'"),
+    ],
+)
+def test_a_malformed_catalog_file_is_one_error_naming_it(tmp_path, name, content, why):
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(ValueError, match=why) as info:
+        read_catalog(path)
+    record(f"catalog file {name}", str(path) in str(info.value))
+    assert str(path) in str(info.value)
