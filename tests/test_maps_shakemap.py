@@ -286,7 +286,7 @@ def test_liquefiable_does_not_depend_on_gamma_ge(shared_data):
 
 
 def _pandas_only(monkeypatch):
-    import seisliq.maps.readers.shakemap_grid as smod
+    import seisliq.fields.shakemap_grid as smod
 
     monkeypatch.setattr(smod, "_parse_arrow", lambda *a: None)
 
@@ -294,7 +294,7 @@ def _pandas_only(monkeypatch):
 @pytest.mark.parametrize("name", [LOMA, HAWAII])
 def test_pyarrow_and_pandas_paths_read_the_same(shared_data, monkeypatch, name):
     pytest.importorskip("pyarrow", reason="pyarrow absent: only the pandas path exists")
-    import seisliq.maps.readers.shakemap_grid as smod
+    import seisliq.fields.shakemap_grid as smod
 
     def no_pandas(*a, **k):
         raise AssertionError("the pyarrow path fell back to pandas")

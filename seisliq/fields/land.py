@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .geo import Grid
+from ..grids.geo import Grid
 
 __all__ = ["MASK_RESOLUTION_DEG", "is_land", "land_mask", "land_source"]
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .geo import Grid, bilinear, check_lon_range
+from ..grids.geo import Grid, bilinear, check_lon_range
 from .soil import SOIL_FIELDS, SoilFields
 
 __all__ = ["field_on_grid", "grid_from_file", "read_field", "read_geotiff", "soil_from_netcdf"]

@@ -24,12 +24,19 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..._xml import check_xml
-from ...events import Event
-from ..budget import BASE_BYTES, default_budget, format_bytes
-from ..geo import Grid
+from .._xml import check_xml
+from ..events import Event
+from ..grids.budget import BASE_BYTES, default_budget, format_bytes
+from ..grids.geo import Grid
 
-__all__ = ["MAX_PGA_G", "MAX_PGV", "ShakeMapGrid", "read_bytes_estimate", "read_shakemap"]
+__all__ = [
+    "MAX_PGA_G",
+    "MAX_PGV",
+    "ShakeMapGrid",
+    "check_values",
+    "read_bytes_estimate",
+    "read_shakemap",
+]
 
 #: Unit spellings of ShakeMap fields -> factor to SI (Γ for accelerations, m s-1 for PGV).
 _ACCEL_UNITS = {"": 0.01, "%g": 0.01, "pctg": 0.01, "pct g": 0.01, "g": 1.0}
@@ -343,7 +350,7 @@ def _check_size(path, nlon: int, nlat: int, ncols: int, kept: int, data_bytes: i
         )
 
 
-def _check_values(path, name: str, values: NDArray[np.float64], lon, lat) -> None:
+def check_values(path, name: str, values: NDArray[np.float64], lon, lat) -> None:
     """Refuse values no shaking can have: PGA above :data:`MAX_PGA_G`, PGV above
     :data:`MAX_PGV`, a negative standard deviation (STD*). NaN, inf and negative shaking are
     left to the map, which flags those cells."""
@@ -500,5 +507,5 @@ def read_shakemap(
                 raise ValueError(f"{path}: unknown unit {units[name]!r} of PGV")
             values = values * _VEL_UNITS[unit]
         out[name] = np.ascontiguousarray(values)
-        _check_values(path, name, out[name], lon, lat)
+        check_values(path, name, out[name], lon, lat)
     return ShakeMapGrid(lon, lat, out, units, event, dict(root.attrib), str(path))

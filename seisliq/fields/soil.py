@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from ..constants import MIN_DENSITY, RHO_W
 from ..materials import Soil, get_soil
+from ..theory import THRESHOLDS
 
 __all__ = ["DEFAULT_LAYER_DEPTH", "SOIL_FIELDS", "SoilFields"]
 
@@ -137,8 +138,6 @@ class SoilFields:
         return dataclasses.replace(self, **fields)
 
     def __post_init__(self) -> None:
-        from ..theory import THRESHOLDS
-
         if self.threshold not in THRESHOLDS:
             raise ValueError(
                 f"threshold must be one of {', '.join(THRESHOLDS)}, got {self.threshold!r}"

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import __version__
 from .._io import atomic_write
 from ..geo import EARTH_RADIUS_KM
 from .geo import Grid
@@ -190,8 +191,6 @@ def base_dataset(
     the (lat, lon) ``variables`` (name -> (data, extra attributes), as :func:`add_variable`),
     built in one constructor call (one alignment)."""
     import xarray as xr
-
-    from .. import __version__
 
     ds = xr.Dataset(
         data_vars={

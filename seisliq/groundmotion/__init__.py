@@ -1,6 +1,6 @@
 """Shaking at sites with its uncertainty: one interface, three named routes.
 
-A :class:`Shaking` holds, per site, the median peak ground acceleration and velocity and the
+A :class:`ShakingField` holds, per site, the median peak ground acceleration and velocity and the
 standard deviation of their natural logarithms (total, and between-/within-event where the
 route knows them). It is the input of the probability of liquefaction
 (:mod:`seisliq.probability`) in maps and hazard.
@@ -18,20 +18,23 @@ Routes
 
 from __future__ import annotations
 
+import sys
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ROUTES", "Shaking"]
+__all__ = ["ROUTES", "ShakingField"]
 
 #: The shaking routes, in the order the CLI lists them (the first is the default).
 ROUTES = ("gmm", "shakemap", "paper")
 
 
 @dataclass(frozen=True)
-class Shaking:
-    """Median peak ground motion and its lognormal scatter at N sites.
+class ShakingField:
+    """Median peak ground motion and its lognormal scatter at N sites (one field of shaking;
+    not the DEM's sinusoid :class:`seisliq.dem.scene.Shaking`).
 
     Attributes
     ----------
@@ -67,3 +70,22 @@ class Shaking:
     @property
     def size(self) -> int:
         return int(np.size(self.pga_median))
+
+
+def __getattr__(name: str):
+    """``Shaking``: the old name of :class:`ShakingField` (issue 23), kept for one release.
+
+    It warns (DeprecationWarning) where it is used from outside the package; modules of
+    seisliq that still use it (they move to the new name in their own change) do not warn,
+    so that importing them never turns into an error under ``-W error``."""
+    if name == "Shaking":
+        caller = sys._getframe(1).f_globals.get("__name__", "")
+        if not caller.startswith("seisliq."):
+            warnings.warn(
+                "seisliq.groundmotion.Shaking is deprecated (it is not the DEM's Shaking "
+                "sinusoid): use seisliq.groundmotion.ShakingField",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+        return ShakingField
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -21,13 +21,14 @@ from numpy.typing import ArrayLike
 
 from .. import seismic
 from ..constants import G
-from . import Shaking
+from . import ShakingField
 
 __all__ = [
     "IMPLIED_RESIDUALS",
     "PAPER_LOG10_BIAS",
     "PAPER_SIGMA_LN",
     "implied_residuals",
+    "paper_comment",
     "paper_shaking",
 ]
 
@@ -45,7 +46,8 @@ PAPER_LOG10_BIAS = IMPLIED_RESIDUALS["paper"][0]
 PAPER_SIGMA_LN = IMPLIED_RESIDUALS["paper"][1]
 
 
-def _comment(frequency_law: str) -> str:
+def paper_comment(frequency_law: str) -> str:
+    """The sentence that says what the paper route's Γ is (its bias and scatter on records)."""
     bias, sigma = IMPLIED_RESIDUALS[frequency_law]
     law = (
         "eq 7 (an upper envelope of frequencies)"
@@ -86,7 +88,7 @@ def paper_shaking(
     *,
     g: float = G,
     frequency_law: str = "paper",
-) -> Shaking:
+) -> ShakingField:
     """The PGA and PGV eqs 5-7 imply at hypocentral distances (NaN outside eq 7's domain).
 
     Parameters
@@ -110,7 +112,7 @@ def paper_shaking(
         pgv = np.sqrt(e / rho)
         pga = 2.0 * np.pi * f * pgv
     sigma = np.where(np.isfinite(pga), IMPLIED_RESIDUALS[frequency_law][1], np.nan)
-    return Shaking(
+    return ShakingField(
         route="paper",
         model=f"paper eqs 5-7 (implied; frequency law {frequency_law})",
         pga_median=pga,
@@ -119,7 +121,7 @@ def paper_shaking(
         pgv_sigma_ln=sigma.copy(),
         attrs={
             "shaking_route": "paper",
-            "shaking_comment": _comment(frequency_law),
+            "shaking_comment": paper_comment(frequency_law),
             "frequency_law": frequency_law,
             "gravity": g,
         },

@@ -1,13 +1,13 @@
 r"""Shaking from a USGS ShakeMap: its PGA/PGV grid and its uncertainty grid.
 
 ShakeMap publishes, beside ``grid.xml`` (PGA in %g, PGV in cm s-1: read into SI by
-:func:`seisliq.maps.read_shakemap`), an ``uncertainty.xml`` with the standard deviation of the
-natural logarithm of each ground-motion parameter at each node (``STDPGA``, ``STDPGV``),
-conditioned on the stations (small near them, the GMPE's σ far from them). ShakeMap 3.5 grids
-also carry ``STDPGA`` themselves. The GMPE's between- and within-event parts that the file
-also holds (``GMPE_INTER_STDPGA``...) are the unconditioned model's, not parts of the
-conditional ``STDPGA``: they are not used. The median is ShakeMap's value (ShakeMap grids hold the
-conditional median of ln PGA).
+:func:`seisliq.fields.shakemap_grid.read_shakemap`), an ``uncertainty.xml`` with the standard
+deviation of the natural logarithm of each ground-motion parameter at each node (``STDPGA``,
+``STDPGV``), conditioned on the stations (small near them, the GMPE's σ far from them).
+ShakeMap 3.5 grids also carry ``STDPGA`` themselves. The GMPE's between- and within-event parts
+that the file also holds (``GMPE_INTER_STDPGA``...) are the unconditioned model's, not parts of
+the conditional ``STDPGA``: they are not used. The median is ShakeMap's value (ShakeMap grids
+hold the conditional median of ln PGA).
 
 On another grid the fields are interpolated bilinearly (medians and standard deviations alike,
 as :func:`seisliq.maps.shakemap_map` interpolates Γ, so that the two agree); cells outside the
@@ -21,7 +21,9 @@ import os
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import Shaking
+from ..fields.shakemap_grid import ShakeMapGrid, check_values, read_shakemap
+from ..grids.geo import bilinear
+from . import ShakingField
 
 __all__ = ["shakemap_shaking"]
 
@@ -36,28 +38,25 @@ def shakemap_shaking(
     lat: ArrayLike | None = None,
     *,
     memory: int | None = None,
-) -> Shaking:
+) -> ShakingField:
     """Median PGA and PGV and their ln standard deviations from a ShakeMap.
 
     Parameters
     ----------
     grid_xml : path or ShakeMapGrid     the ShakeMap ``grid.xml`` (read with
-                                        :func:`seisliq.maps.read_shakemap`)
+                                        :func:`seisliq.fields.shakemap_grid.read_shakemap`)
     uncertainty_xml : path or ShakeMapGrid, optional
         the ``uncertainty.xml`` of the same event; without it, the grid's own ``STDPGA`` (v3.5)
         is used, and a grid with neither is refused
     lon, lat : array_like, optional     1-D cell centres of a target grid [degrees]; default the
                                         ShakeMap's nodes
     memory : int, optional              memory budget [bytes] of reading the files (default
-                                        :func:`seisliq.maps.budget.default_budget`)
+                                        :func:`seisliq.grids.budget.default_budget`)
 
     Returns
     -------
-    Shaking with route "shakemap", of shape (nlat, nlon) raveled (row-major: lat, then lon).
+    ShakingField with route "shakemap", of shape (nlat, nlon) raveled (row-major: lat, then lon).
     """
-    from ..maps.geo import bilinear
-    from ..maps.readers.shakemap_grid import ShakeMapGrid, _check_values, read_shakemap
-
     sm = grid_xml if isinstance(grid_xml, ShakeMapGrid) else read_shakemap(grid_xml, memory=memory)
     unc = None
     if uncertainty_xml is not None:
@@ -82,7 +81,7 @@ def shakemap_shaking(
         )
     for grid, name in ((sm, "PGA"), (sm, "PGV"), (source_sigma, "STDPGA"), (unc, "STDPGV")):
         if grid is not None and name in grid.fields:  # grids built in memory skip the reader
-            _check_values(grid.name, name, grid.fields[name], grid.lon, grid.lat)
+            check_values(grid.name, name, grid.fields[name], grid.lon, grid.lat)
     tx = sm.lon if lon is None else np.asarray(lon, dtype=float)
     ty = sm.lat if lat is None else np.asarray(lat, dtype=float)
 
@@ -105,7 +104,7 @@ def shakemap_shaking(
         "shakemap_code_version": sm.attrs.get("code_version", ""),
         "shakemap_uncertainty": "uncertainty.xml" if unc is not None else "grid.xml STDPGA",
     }
-    return Shaking(
+    return ShakingField(
         route="shakemap",
         model=f"USGS ShakeMap {sm.attrs.get('event_id', '')} v{version}",
         pga_median=pga.ravel(),

@@ -13,15 +13,15 @@ cores are in :mod:`seisliq.maps.scenario` and :mod:`seisliq.maps.shakemap`.
 """
 
 from ..events import Event
+from ..fields.rasters import field_on_grid, read_field, soil_from_netcdf
+from ..fields.soil import DEFAULT_LAYER_DEPTH, SoilFields
 from ..geo import EARTH_RADIUS_KM, epicentral_km
+from ..grids.cf import DOMAIN_FLAGS, write_netcdf
+from ..grids.geo import Grid, bilinear
 from .building import REFERENCE_BUILDING, Building
-from .cf import DOMAIN_FLAGS, write_netcdf
 from .default import default_scenario, load_scenario
-from .geo import Grid, bilinear
-from .rasters import field_on_grid, read_field, soil_from_netcdf
 from .scenario import SCENARIO_VARIABLES, footprint, reach_km, scenario_map
 from .shakemap import ShakeMapGrid, read_shakemap, shakemap_map
-from .soil import DEFAULT_LAYER_DEPTH, SoilFields
 
 __all__ = [
     "DEFAULT_LAYER_DEPTH",

@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from ..events import Event
-from .geo import Grid
-from .soil import SOIL_FIELDS, SoilFields
+from ..fields.soil import SOIL_FIELDS, SoilFields
+from ..grids.geo import Grid
 
 __all__ = ["DEFAULT_SCENARIO", "default_scenario", "load_scenario"]
 

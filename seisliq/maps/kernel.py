@@ -39,8 +39,8 @@ from numpy.typing import NDArray
 from .. import seismic, theory
 from .._checks import Scratch
 from ..geo import EARTH_RADIUS_KM
+from ..grids.cf import FLAG, LIQUEFIABLE_FILL
 from ..seismic import BRANCH_DISTANCE_KM, MAX_DISTANCE_KM, NEAR_FIELD_FREQUENCY
-from .cf import FLAG, LIQUEFIABLE_FILL
 
 __all__ = ["SoilTerms", "arc_into", "chain_into", "great_circle_terms", "haversine_into"]
 

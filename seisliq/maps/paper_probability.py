@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .cf import FLAG
-from .geo import Grid
+from ..grids.cf import FLAG
+from ..grids.geo import Grid
 
 if TYPE_CHECKING:
     pass
@@ -77,7 +77,7 @@ def _paper_post(
     arrays: dict, grid: Grid, extras, mu_sigma_ln: float, land_mask: bool, implied_sigma: float
 ) -> dict:
     """The paper route's p_liquefaction and land mask on its chain's arrays (NumPy or dask)."""
-    from .land import land_mask as compute_land
+    from ..fields.land import land_mask as compute_land
 
     out = dict(arrays)
     dask_backed = _is_dask(arrays["domain_flag"])

@@ -1,6 +1,6 @@
 r"""Maps of the probability of liquefaction from shaking with its uncertainty.
 
-The chain per land cell, for a :class:`~seisliq.groundmotion.Shaking` (the ``gmm`` route by
+The chain per land cell, for a :class:`~seisliq.groundmotion.ShakingField` (the ``gmm`` route by
 default, or a ShakeMap with its uncertainty grid):
 
 1. Γ̂ = median PGA / g and σ of ln PGA from the shaking route;
@@ -32,8 +32,11 @@ from numpy.typing import NDArray
 from .. import theory
 from ..constants import G
 from ..events import Event
+from ..fields.soil import SOIL_FIELDS, SoilFields, field_attrs
 from ..geo import epicentral_km
-from ..groundmotion import Shaking
+from ..grids.cf import FLAG, LIQUEFIABLE_FILL, base_dataset
+from ..grids.geo import Grid
+from ..groundmotion import ShakingField
 from ..probability import (
     DEFAULT_MU_SIGMA_LN,
     DEFAULT_NODES,
@@ -42,9 +45,6 @@ from ..probability import (
     liquefaction_probability,
 )
 from .building import REFERENCE_BUILDING, Building
-from .cf import FLAG, LIQUEFIABLE_FILL, base_dataset
-from .geo import Grid
-from .soil import SOIL_FIELDS, SoilFields, field_attrs
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -132,7 +132,7 @@ class SoilUncertainty:
 
 
 def probability_chain(
-    shaking: Shaking,
+    shaking: ShakingField,
     soil: dict,
     land: NDArray[np.bool_],
     uncertainty: SoilUncertainty,
@@ -273,7 +273,7 @@ def _gmm_cells(
     building: Building,
     g: float,
     p_cut: float,
-) -> tuple[dict[str, NDArray], Shaking]:
+) -> tuple[dict[str, NDArray], ShakingField]:
     """The chain of :func:`gmm_map` on every cell of ``grid`` (flat arrays of its size)."""
     from ..groundmotion.gmm import gmm_shaking
 
@@ -288,7 +288,7 @@ def _gmm_cells(
         a = nan.copy()
         a[sites] = getattr(shaking_land, name)
         full[name] = a
-    shaking = Shaking("gmm", shaking_land.model, attrs=shaking_land.attrs, **full)
+    shaking = ShakingField("gmm", shaking_land.model, attrs=shaking_land.attrs, **full)
     out = probability_chain(
         shaking,
         _soil_on_cells(soil, n),
@@ -350,9 +350,9 @@ def gmm_map(
                                   for grids of any size (:func:`seisliq.maps.write_netcdf`
                                   streams it); equal to the in-memory map cell for cell
     """
+    from ..fields.land import land_mask as compute_land
+    from ..fields.land import land_source
     from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
-    from .land import land_mask as compute_land
-    from .land import land_source
     from .scenario import check_map_event
 
     check_map_event(event)
@@ -375,7 +375,7 @@ def gmm_map(
         data = {name: out[name].reshape(grid.shape) for name in PROBABILISTIC_VARIABLES}
     else:
         probe = gmm_shaking(event, [event.longitude], [event.latitude], [400.0], **gmm_kw)
-        shaking = Shaking("gmm", probe.model, attrs=probe.attrs, **_one_site(probe))
+        shaking = ShakingField("gmm", probe.model, attrs=probe.attrs, **_one_site(probe))
         data = _gmm_chunked(event, grid, soil, vs_grid, land_mask, chunks, args)
     attrs = {
         **event.attrs(),
@@ -400,7 +400,7 @@ def gmm_map(
     return base_dataset(grid, title, attrs, items)
 
 
-def _one_site(s: Shaking) -> dict:
+def _one_site(s: ShakingField) -> dict:
     return {n: getattr(s, n) for n in ("pga_median", "pga_sigma_ln", "pgv_median", "pgv_sigma_ln")}
 
 
@@ -412,7 +412,7 @@ def _gmm_chunked(event, grid, soil, vs_grid, land_mask, chunks, args) -> dict:
     is :func:`_gmm_cells` on its sub-grid (the variables stacked, then split lazily)."""
     import dask.array as da
 
-    from .land import land_mask as compute_land
+    from ..fields.land import land_mask as compute_land
 
     cy, cx = (chunks, chunks) if np.ndim(chunks) == 0 else tuple(chunks)
     if not (int(cy) >= 1 and int(cx) >= 1):

@@ -24,10 +24,10 @@ import numpy as np
 
 from ..constants import G
 from ..events import Event
+from ..fields.soil import SoilFields
 from ..geo import EARTH_RADIUS_KM
+from ..grids.geo import Grid
 from ..groundmotion import ROUTES
-from .geo import Grid
-from .soil import SoilFields
 
 __all__ = ["DEFAULT_RES", "MapRequest", "build_map", "hazard_map"]
 
@@ -224,8 +224,8 @@ def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -
 def _grid_and_soil(req: MapRequest, budget: int | None = None):
     """(event, grid, soil, output names of a scenario file, notes, the ShakeMap read (or
     None), and the cells each raster input leaves without a value: name -> bool mask)."""
+    from ..fields.rasters import field_on_grid, grid_from_file, soil_from_netcdf
     from .default import default_scenario, load_scenario
-    from .rasters import field_on_grid, grid_from_file, soil_from_netcdf
     from .scenario import reach_km
     from .summary import auto_bbox
 
@@ -237,7 +237,7 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
     event = req.event
     soil = req.soil
     if req.shaking == "shakemap":
-        from .readers.shakemap_grid import read_shakemap
+        from ..fields.shakemap_grid import read_shakemap
 
         sm = read_shakemap(req.shakemap, fields=("PGA", "PGV", "STDPGA"), memory=budget)
         event = sm.to_event()
@@ -301,7 +301,7 @@ def _flag_uncovered(ds, missing: dict):
     """``domain_flag`` = ``outside_raster`` on the cells a raster input left without a value
     (flagged by the chain as soil out of domain, or, for Vs30, beyond the model's distance);
     the dataset says which rasters and how many cells."""
-    from .cf import FLAG, reflag_uncovered
+    from ..grids.cf import FLAG, reflag_uncovered
 
     if not missing:
         return ds
@@ -320,7 +320,7 @@ def _flag_uncovered(ds, missing: dict):
 def build_map(req: MapRequest, budget: int | None = None):
     """(Dataset, output names of a scenario file, notes) of a request; the memory the map
     needs is checked against ``budget`` before anything large is allocated."""
-    from .budget import check_in_memory, choose_chunks, default_budget
+    from ..grids.budget import check_in_memory, choose_chunks, default_budget
 
     if req.event is not None:
         from .scenario import check_map_event
@@ -344,8 +344,8 @@ def build_map(req: MapRequest, budget: int | None = None):
         )
         notes.append(f"{grid.size:,} cells, {why}")
     if req.shaking == "gmm":
+        from ..fields.rasters import field_on_grid
         from .probabilistic import DEFAULT_VS30, gmm_map
-        from .rasters import field_on_grid
 
         vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
         if isinstance(vs30, str | os.PathLike):
@@ -399,7 +399,7 @@ def build_map(req: MapRequest, budget: int | None = None):
 
 def _select(ds, names: list[str]):
     """The map restricted to ``names``, the domain flag and the per-cell soil fields."""
-    from .soil import SOIL_FIELDS
+    from ..fields.soil import SOIL_FIELDS
 
     allowed = [v for v in ds.data_vars if ds[v].dims == ("lat", "lon")]
     bad = [v for v in names if v not in allowed]

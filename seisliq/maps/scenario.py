@@ -54,13 +54,13 @@ from .. import seismic, theory
 from .._checks import Scratch
 from ..constants import G
 from ..events import Event
-from ..groundmotion.paper import IMPLIED_RESIDUALS
-from ..groundmotion.paper import _comment as paper_comment
+from ..fields.soil import SoilFields, field_attrs
+from ..grids.cf import FLAG, LIQUEFIABLE_FILL, base_dataset
+from ..grids.geo import Grid
+from ..groundmotion.paper import IMPLIED_RESIDUALS, paper_comment
 from ..probability import DEFAULT_MU_SIGMA_LN
 from ..seismic import PAPER_EQ6, MagnitudeEnergyLaw
 from .building import REFERENCE_BUILDING, Building
-from .cf import FLAG, LIQUEFIABLE_FILL, base_dataset
-from .geo import Grid
 from .kernel import (
     SoilTerms,
     chain_into,
@@ -68,7 +68,6 @@ from .kernel import (
     frequency_kw,
     great_circle_terms,
 )
-from .soil import SoilFields, field_attrs
 
 if TYPE_CHECKING:
     import xarray as xr

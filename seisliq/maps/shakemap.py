@@ -23,13 +23,13 @@ import numpy as np
 from .. import seismic, theory
 from .._checks import renamed_keywords
 from ..constants import G
+from ..fields.rasters import field_on_grid
+from ..fields.shakemap_grid import ShakeMapGrid, check_values, read_shakemap
+from ..fields.soil import SoilFields, field_attrs
 from ..geo import epicentral_km
+from ..grids.cf import FLAG, LIQUEFIABLE_FILL, add_variable, base_dataset, reflag_uncovered
+from ..grids.geo import Grid, bilinear
 from .building import REFERENCE_BUILDING, Building
-from .cf import FLAG, LIQUEFIABLE_FILL, add_variable, base_dataset, reflag_uncovered
-from .geo import Grid, bilinear
-from .rasters import field_on_grid
-from .readers.shakemap_grid import ShakeMapGrid, _check_values, read_shakemap
-from .soil import SoilFields, field_attrs
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -183,7 +183,7 @@ def shakemap_map(
     if missing:
         raise ValueError(f"{sm.name}: no {' and '.join(missing)} field: not a shaking grid")
     for name in ("PGA", "PGV"):  # a grid built in memory has not been through the reader
-        _check_values(sm.name, name, sm.fields[name], sm.lon, sm.lat)
+        check_values(sm.name, name, sm.fields[name], sm.lon, sm.lat)
     target = grid or sm.grid
     if isinstance(soil, str):
         soil = SoilFields.from_soil(soil)
@@ -265,8 +265,8 @@ def shakemap_map(
             "p_liquefaction",
         ]
     if land_mask:
-        from .land import land_mask as compute_land
-        from .land import land_source
+        from ..fields.land import land_mask as compute_land
+        from ..fields.land import land_source
 
         sea = ~compute_land(target)
         for name in list(out):

@@ -13,7 +13,7 @@ import numpy as np
 from .. import seismic
 from .._checks import Scratch
 from ..geo import EARTH_RADIUS_KM
-from .cf import FLAG
+from ..grids.cf import FLAG
 from .kernel import (
     SoilTerms,
     arc_into,

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..events import Event
 from ..geo import EARTH_RADIUS_KM
-from .geo import Grid
+from ..grids.geo import Grid
 
 if TYPE_CHECKING:
     import xarray as xr

@@ -15,11 +15,22 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from seisliq._io import savefig_atomic
+from seisliq.fields.land import land_mask
+from seisliq.grids.geo import Grid
+
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
-__all__ = ["plot_comparison", "plot_map", "plot_routes", "save_figure"]
+__all__ = [
+    "decorate_map",
+    "map_figure",
+    "plot_comparison",
+    "plot_map",
+    "plot_routes",
+    "save_figure",
+]
 
 _DEFAULT_VARIABLE = (
     "p_liquefaction",
@@ -32,8 +43,9 @@ _DEFAULT_VARIABLE = (
 )
 
 
-def _figure(ncols: int = 1, width: float = 6.4):
-    from matplotlib.figure import Figure
+def map_figure(ncols: int = 1, width: float = 6.4) -> Figure:
+    """An empty figure for ``ncols`` map panels side by side."""
+    from matplotlib.figure import Figure  # optional heavy dependency: only when plotting
 
     return Figure(figsize=(width * ncols, 5.2), layout="constrained")
 
@@ -49,9 +61,6 @@ def _coastline(ax, ds) -> None:
     if "land" in ds:
         land = np.asarray(ds["land"].values, dtype=float)
     else:
-        from seisliq.maps.geo import Grid
-        from seisliq.maps.land import land_mask
-
         if ds["lon"].size < 2 or ds["lat"].size < 2:
             return
         land = land_mask(Grid(ds["lon"].values, ds["lat"].values)).astype(float)
@@ -61,7 +70,8 @@ def _coastline(ax, ds) -> None:
         ax.plot([], [], color="0.3", lw=0.6, label="coastline (GLOBE land mask)")
 
 
-def _decorate(ax, ds, lat0: float) -> None:
+def decorate_map(ax, ds, lat0: float) -> None:
+    """Coastline, axis labels, the aspect of latitude ``lat0`` and the epicentre of a map."""
     _coastline(ax, ds)
     ax.set_xlabel("longitude [degrees east]")
     ax.set_ylabel("latitude [degrees north]")
@@ -102,7 +112,7 @@ def _panel(fig, ax, ds, variable, cmap, vmin=None, vmax=None, norm=None) -> None
             ax.plot([], [], color="black", lw=1.2, label="liquefiable (contour)")
     if np.isnan(np.asarray(da.values, dtype=float)).any():
         ax.fill([], [], color="0.85", label="not evaluated (beyond reach) / no data")
-    _decorate(ax, ds, float(np.mean(lat)))
+    decorate_map(ax, ds, float(np.mean(lat)))
 
 
 def plot_map(ds: xr.Dataset, variable: str | None = None, *, cmap: str = "RdBu_r") -> Figure:
@@ -112,7 +122,7 @@ def plot_map(ds: xr.Dataset, variable: str | None = None, *, cmap: str = "RdBu_r
         variable = next(v for v in _DEFAULT_VARIABLE if v in ds)
     if variable not in ds:
         raise ValueError(f"variable {variable!r} is not in the map; choose from {list(ds)}")
-    fig = _figure()
+    fig = map_figure()
     ax = fig.add_subplot()
     values = np.asarray(ds[variable].values, dtype=float)
     finite = values[np.isfinite(values)]
@@ -149,7 +159,7 @@ def plot_comparison(
     if variable is None:
         variable = next(v for v in _DEFAULT_VARIABLE if v in ds)
     lon, lat, values = other
-    fig = _figure(2, width=6.0)
+    fig = map_figure(2, width=6.0)
     ax1, ax2 = fig.subplots(1, 2, sharex=True, sharey=True)
     from matplotlib.colors import TwoSlopeNorm
 
@@ -172,7 +182,7 @@ def plot_comparison(
                 ds["lon"].values, ds["lat"].values, liq, levels=[0.5], colors="red", linewidths=1.0
             )
             ax2.plot([], [], color="red", lw=1.0, label="buoyancy model: liquefiable")
-    _decorate(ax2, ds, float(np.mean(lat)))
+    decorate_map(ax2, ds, float(np.mean(lat)))
     ax2.set_title(other_title, fontsize=9)
     ax2.legend(loc="lower left", fontsize=7)
     return fig
@@ -181,7 +191,7 @@ def plot_comparison(
 def plot_routes(maps: dict, variable: str = "p_liquefaction") -> Figure:
     """Maps of one event through several shaking routes side by side (``{title: Dataset}``),
     on one colour scale. Returns a matplotlib Figure."""
-    fig = _figure(len(maps), width=5.2)
+    fig = map_figure(len(maps), width=5.2)
     axes = np.atleast_1d(fig.subplots(1, len(maps), sharex=True, sharey=True))
     for ax, (title, ds) in zip(axes, maps.items(), strict=True):
         _panel(fig, ax, ds, variable, "viridis", vmin=0.0, vmax=1.0)
@@ -192,6 +202,9 @@ def plot_routes(maps: dict, variable: str = "p_liquefaction") -> Figure:
 
 def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> Path:
     """Save ``fig`` atomically (a temporary file in the same folder, then ``os.replace``)."""
-    from seisliq._io import savefig_atomic
-
     return savefig_atomic(fig, Path(path).resolve(), dpi=dpi)
+
+
+# renamed public (issue 23); kept for seisliq.plot.hazard until it imports the new names
+_figure = map_figure
+_decorate = decorate_map

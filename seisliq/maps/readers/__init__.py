@@ -1,5 +1,6 @@
-"""Readers of the map inputs that come as files of other tools (USGS ShakeMap grids)."""
+"""Moved to :mod:`seisliq.fields.shakemap_grid` (issue 23); this name stays for one release."""
 
-from .shakemap_grid import ShakeMapGrid, read_shakemap
+# moved (issue 23); kept for benchmarks and tests/hostile until they import the new place
+from seisliq.fields.shakemap_grid import ShakeMapGrid, read_shakemap
 
 __all__ = ["ShakeMapGrid", "read_shakemap"]
