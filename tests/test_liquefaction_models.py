@@ -273,6 +273,10 @@ def test_intensity_errors(cali):
         zhu.probability(cali, 0.3, np.nan)
     with pytest.raises(ValueError, match=r"pga_g has shape \(3,\): allowed a number, \(72,\)"):
         zhu.probability(cali, [0.1, 0.2, 0.3], 7.0)
+    with pytest.raises(ValueError, match="pga_g holds None or text"):
+        zhu.probability(cali, [0.3, None] * 36, 7.0)
+    with pytest.raises(ValueError, match=r"exp\(ln_pga_median\) out of domain: allowed 0 to 10 g"):
+        probability_given_shaking(zhu, cali, math.log(50.0), 0.5, 7.0)
     with pytest.raises(ValueError, match=r"mag has shape \(5,\)"):
         zhu.probability(cali, np.full((72, 3), 0.3), np.full(5, 7.0))
 

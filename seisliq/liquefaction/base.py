@@ -311,11 +311,19 @@ def site_inputs(
 
 
 # ------------------------------------------------------------------------------ intensities
-def _im_array(name: str, value: ArrayLike, n: int, upper: float, unit: str) -> NDArray:
+def numbers(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as float64, or one line naming ``name`` (None, text or None in a list are
+    refused: :func:`seisliq._checks.as_float64`)."""
+    from .._checks import as_float64
+
     try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise LiquefactionInputError(f"{name} must be numbers, got {value!r}") from None
+        return as_float64(**{name: value})[0]
+    except ValueError as exc:
+        raise LiquefactionInputError(str(exc)) from None
+
+
+def _im_array(name: str, value: ArrayLike, n: int, upper: float, unit: str) -> NDArray:
+    a = numbers(name, value)
     if a.ndim == 0:
         a = np.full(n, float(a))
     if a.ndim > 2 or a.shape[0] != n:
@@ -339,37 +347,36 @@ def intensities(
     pga_g: ArrayLike | None,
     mag: ArrayLike | None,
     pgv: ArrayLike | None,
+    names: tuple[str, str] = ("pga_g", "pgv"),
 ) -> tuple[NDArray | None, NDArray | None, NDArray | None, tuple[int, ...]]:
     """The intensities the model needs, checked and broadcast to one shape (S,) or (S, R).
 
     PGA [g] and PGV [m s-1] in [0, 10] (NaN: unknown, gives NaN), the magnitude in [0, 10]
     (never NaN). Intensities the model does not need may be None and come back None.
+    ``names`` are the PGA's and PGV's names in the messages.
     """
     need = set(model.intensity)
     arrays = {}
     if "PGA" in need:
         if pga_g is None:
-            raise LiquefactionInputError(f"{model.name} needs PGA [g]: give pga_g")
-        arrays["PGA"] = _im_array("pga_g", pga_g, n, MAX_PGA_G, "g")
+            raise LiquefactionInputError(f"{model.name} needs PGA [g]: give {names[0]}")
+        arrays["PGA"] = _im_array(names[0], pga_g, n, MAX_PGA_G, "g")
     if "PGV" in need:
         if pgv is None:
-            raise LiquefactionInputError(f"{model.name} needs PGV [m s-1]: give pgv")
-        arrays["PGV"] = _im_array("pgv", pgv, n, MAX_PGV_M_S, "m s-1")
+            raise LiquefactionInputError(f"{model.name} needs PGV [m s-1]: give {names[1]}")
+        arrays["PGV"] = _im_array(names[1], pgv, n, MAX_PGV_M_S, "m s-1")
     shapes = [a.shape for a in arrays.values()] or [(n,)]
     try:
         shape = np.broadcast_shapes(*shapes)
     except ValueError:
         raise LiquefactionInputError(
-            f"pga_g and pgv have shapes {shapes[0]} and {shapes[1]}, which differ"
+            f"{names[0]} and {names[1]} have shapes {shapes[0]} and {shapes[1]}, which differ"
         ) from None
     m = None
     if "magnitude" in need:
         if mag is None:
             raise LiquefactionInputError(f"{model.name} needs the magnitude: give mag")
-        try:
-            m = np.asarray(mag, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise LiquefactionInputError(f"mag must be numbers, got {mag!r}") from None
+        m = numbers("mag", mag)
         if m.ndim == 1 and len(shape) == 2 and m.size == shape[1]:
             m = m[None, :]  # one magnitude per rupture
         elif m.ndim not in (0,) and m.shape != shape:

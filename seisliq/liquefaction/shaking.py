@@ -50,7 +50,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .base import LiquefactionInputError, LiquefactionModel, SiteInputs, intensities, site_inputs
+from .base import (
+    LiquefactionInputError,
+    LiquefactionModel,
+    SiteInputs,
+    intensities,
+    numbers,
+    site_inputs,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -72,10 +79,7 @@ BLOCK = 1 << 20
 
 
 def _sigma(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    try:
-        s = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise LiquefactionInputError(f"{name} must be numbers, got {value!r}") from None
+    s = numbers(name, value)
     if s.ndim == 1 and len(shape) == 2 and s.size == shape[0]:
         s = s[:, None]  # one σ per site
     try:
@@ -94,10 +98,7 @@ def _sigma(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.fl
 
 
 def _median(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    try:
-        x = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise LiquefactionInputError(f"{name} must be numbers, got {value!r}") from None
+    x = numbers(name, value)
     if np.any(x == np.inf):
         raise LiquefactionInputError(f"{name} out of domain: +inf")
     with np.errstate(over="ignore"):
@@ -151,7 +152,9 @@ def probability_given_shaking(
     need = model.intensity
     pga_med = _median("ln_pga_median", ln_pga_median) if "PGA" in need else None
     pgv_med = _median("ln_pgv_median", ln_pgv_median) if "PGV" in need else None
-    pga, m, pgv, shape = intensities(model, s.n, pga_med, mag, pgv_med)
+    pga, m, pgv, shape = intensities(
+        model, s.n, pga_med, mag, pgv_med, ("exp(ln_pga_median)", "exp(ln_pgv_median)")
+    )
     sig = sig_v = None
     if "PGA" in need:
         if sigma_ln is None:
