@@ -175,7 +175,13 @@ def test_a_grid_of_garbled_sample_times_is_refused_before_allocating():
 
 # ---------------------------------------------------------------- K-NET headers (item 7)
 def _knet(
-    path, rate="100Hz", scale="3920(gal)/6170801", counts=None, station_lat="36.1184", hz=100
+    path,
+    rate="100Hz",
+    scale="3920(gal)/6170801",
+    counts=None,
+    station_lat="36.1184",
+    hz=100,
+    event=("36.213", "5", "2.4"),
 ):
     if counts is None:
         t = np.arange(2000) / 100.0
@@ -183,10 +189,10 @@ def _knet(
     counts = np.asarray(counts)
     fields = [
         ("Origin Time", "2011/06/30 23:45:00"),
-        ("Lat.", "36.213"),
+        ("Lat.", event[0]),
         ("Long.", "137.943"),
-        ("Depth. (km)", "5"),
-        ("Mag.", "2.4"),
+        ("Depth. (km)", event[1]),
+        ("Mag.", event[2]),
         ("Station Code", "HOSTIL"),
         ("Station Lat.", station_lat),
         ("Station Long.", "137.9389"),
@@ -628,3 +634,22 @@ def test_a_malformed_catalog_file_is_one_error_naming_it(tmp_path, name, content
         read_catalog(path)
     record(f"catalog file {name}", str(path) in str(info.value))
     assert str(path) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("event", "field"),
+    [
+        (("141.5", "5", "2.4"), "latitude"),
+        (("36.2", "5000", "2.4"), "depth_km"),
+        (("36.2", "-50", "2.4"), "depth_km"),
+        (("36.2", "5", "99"), "magnitude"),
+        (("nan", "5", "2.4"), "latitude"),
+    ],
+)
+def test_a_header_event_off_its_domain_is_not_used_and_noted(tmp_path, event, field):
+    result = process_records([_knet(tmp_path / "h.EW", event=event)], get_soil("clay"))
+    row = result.records.iloc[0]
+    record(f"K-NET header event {event}", "header event not used" in row["notes"])
+    assert np.isnan(row["event_latitude"])  # no event
+    assert np.isnan(row["magnitude"])
+    assert f"header event not used: event {field}" in row["notes"]
