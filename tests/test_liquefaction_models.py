@@ -144,6 +144,23 @@ def test_equals_the_engine_class_compute(name, cali):
         np.testing.assert_allclose(model.probability(cali, a, m, v), ref, rtol=0, atol=1e-12)
 
 
+def test_engine_site_collection_array(cali):
+    """An engine SiteCollection's structured array (liq_susc_cat as bytes) is a site table."""
+    from openquake.hazardlib.site import SiteCollection
+
+    cols = ["lon", "lat", "vs30", "gwd", "cti", "liq_susc_cat"]
+    records = cali[cols].to_records(index=False)
+    arr = np.zeros(len(cali), [(c, "S2" if c == "liq_susc_cat" else float) for c in cols])
+    for c in cols:
+        arr[c] = records[c]
+    sitecol = SiteCollection.from_points(arr["lon"], arr["lat"], sitemodel=arr)
+    assert sitecol.array["liq_susc_cat"].dtype.kind == "S"
+    hazus = get_model("HazusLiquefaction")
+    np.testing.assert_array_equal(
+        hazus.probability(sitecol.array, 0.3, 7.0), hazus.probability(cali, 0.3, 7.0)
+    )
+
+
 def test_scenario_shapes_and_nan(cali):
     zhu = get_model("ZhuEtAl2015LiquefactionGeneral")
     S = len(cali)

@@ -184,13 +184,17 @@ def _columns_of(table) -> tuple[list[str], dict[str, object], int | None]:
                     f"site table: duplicated column {m.group(1)!r} (the copy was read as {c!r})"
                 )
         return names, {str(c): table[c].to_numpy() for c in table.columns}, len(table)
+    if isinstance(table, np.ndarray) and table.dtype.names:  # e.g. an engine sitecol.array
+        names = list(table.dtype.names)
+        return names, {c: table[c] for c in names}, len(table)
     if isinstance(table, Mapping):
         names = [str(k) for k in table]
         if len(set(names)) != len(names):
             raise LiquefactionInputError("site table: duplicated column names")
         return names, {str(k): v for k, v in table.items()}, None
     raise LiquefactionInputError(
-        "site table must be a pandas DataFrame or a mapping of column name to array, "
+        "site table must be a pandas DataFrame, a mapping of column name to array or a "
+        "structured array, "
         f"got {type(table).__name__}"
     )
 
@@ -262,9 +266,10 @@ def site_inputs(
     Parameters
     ----------
     model : a model of :data:`seisliq.liquefaction.MODELS`
-    table : a pandas DataFrame (a site CSV with OpenQuake's site-model column names) or a
-            mapping of column name to a ``(S,)`` array (a number is broadcast to every site).
-            Columns the model does not use are ignored.
+    table : a pandas DataFrame (a site CSV with OpenQuake's site-model column names), a
+            mapping of column name to a ``(S,)`` array (a number is broadcast to every site),
+            or a structured array (an engine site collection's ``.array``: ``liq_susc_cat`` as
+            bytes). Columns the model does not use are ignored.
 
     Returns
     -------
