@@ -15,13 +15,13 @@ import pytest
 from hostile import record, run_cli
 
 from seisliq.events import read_catalog
-from seisliq.maps.budget import format_bytes
 from seisliq.materials import get_soil
 from seisliq.records import UserUnits, process_records
 from seisliq.records._obspy import obspy
 from seisliq.records.memory import (
     BASE_BYTES,
     PEAK_BYTES_PER_SAMPLE,
+    format_bytes,
     header_samples,
     record_bytes,
 )
