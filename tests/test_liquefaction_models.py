@@ -421,6 +421,20 @@ def test_quadrature_converges_to_dense_reference(name, cali):
     assert e[2] > e[4] > e[8] or e[4] < 1e-12  # converging (not exact by accident)
 
 
+def test_quadrature_blocks_do_not_change_the_result(cali, monkeypatch):
+    """Blocks of sites and ruptures (memory bounded for a large map) give the same numbers."""
+    import seisliq.liquefaction.shaking as shaking
+
+    model = get_model("HazusLiquefaction")
+    rng = np.random.default_rng(3)
+    ln = np.log(rng.uniform(0.02, 0.6, (len(cali), 5)))
+    mag = rng.uniform(5.0, 8.0, 5)
+    whole = probability_given_shaking(model, cali, ln, 0.6, mag, "integrate")
+    monkeypatch.setattr(shaking, "BLOCK", 500)  # 5 sites per block, one rupture at a time
+    np.testing.assert_array_equal(probability_given_shaking(model, cali, ln, 0.6, mag,
+                                                            "integrate"), whole)  # fmt: skip
+
+
 def test_median_mode_and_zero_sigma(cali):
     zhu = get_model("ZhuEtAl2015LiquefactionGeneral")
     ln = np.log(np.full(len(cali), 0.25))

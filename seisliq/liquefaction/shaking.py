@@ -222,6 +222,7 @@ def _at_nodes(median, sigma, z):
 def _quadrature(
     model, s, pga, sig, m, pgv, sig_v, shape, nodes, zmax=Z_MAX
 ) -> NDArray[np.float64]:
+    """The panels' sum, in blocks of sites and ruptures of at most :data:`BLOCK` nodes."""
     S = s.n
 
     def two(a):
@@ -230,30 +231,35 @@ def _quadrature(
     pga, sig, m, pgv, sig_v = (two(a) for a in (pga, sig, m, pgv, sig_v))
     R = (pga if pga is not None else pgv).shape[1]
     out = np.empty((S, R))
-    n_panels = UNIFORM_PANELS + sum(b.shape[1] for b in model.breakpoints(s).values())
-    step = max(1, BLOCK // max(1, S * n_panels * nodes))
-    for r0 in range(0, R, step):
-        sl = slice(r0, min(R, r0 + step))
-        med, sg = {}, {}
-        if pga is not None:
-            med["PGA"], sg["PGA"] = pga[:, sl], sig[:, sl]
-        if pgv is not None:
-            med["PGV"], sg["PGV"] = pgv[:, sl], sig_v[:, sl]
-        z, w = panels(model, s, med, sg, nodes, zmax)
-        nodes_shape = z.shape
-        flat = (S, -1)
-        with np.errstate(over="ignore", invalid="ignore"):
-            a = None if pga is None else _at_nodes(med["PGA"], sg["PGA"], z)
-            v = None if pgv is None else _at_nodes(med["PGV"], sg["PGV"], z)
-        mm = None if m is None else np.broadcast_to(m[:, sl][..., None, None], nodes_shape)
-        p = model.evaluate(
-            s,
-            None if a is None else a.reshape(flat),
-            None if mm is None else mm.reshape(flat),
-            None if v is None else v.reshape(flat),
-        ).reshape(nodes_shape)
-        res = np.sum(w * p, axis=(-2, -1))
-        known = np.isfinite(med.get("PGA", 0.0) * sg.get("PGA", 0.0))
-        known &= np.isfinite(med.get("PGV", 0.0) * sg.get("PGV", 0.0))
-        out[:, sl] = np.where(known, np.clip(res, 0.0, 1.0), np.nan)
+    per_pair = (UNIFORM_PANELS + sum(b.shape[1] for b in model.breakpoints(s).values())) * nodes
+    site_step = min(S, max(1, BLOCK // per_pair))
+    step = max(1, BLOCK // (site_step * per_pair))
+    for i0 in range(0, S, site_step):
+        si = slice(i0, min(S, i0 + site_step))
+        part = {k: v[si] for k, v in s.values.items()}
+        sub = s if site_step == S else SiteInputs(s.model, si.stop - si.start, part)
+        for r0 in range(0, R, step):
+            sl = (si, slice(r0, min(R, r0 + step)))
+            med, sg = {}, {}
+            if pga is not None:
+                med["PGA"], sg["PGA"] = pga[sl], sig[sl]
+            if pgv is not None:
+                med["PGV"], sg["PGV"] = pgv[sl], sig_v[sl]
+            out[sl] = _block(model, sub, med, sg, None if m is None else m[sl], nodes, zmax)
     return out.reshape(shape)
+
+
+def _block(model, s, med, sg, m, nodes, zmax) -> NDArray[np.float64]:
+    z, w = panels(model, s, med, sg, nodes, zmax)
+    nodes_shape = z.shape
+    flat = (s.n, -1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = _at_nodes(med["PGA"], sg["PGA"], z).reshape(flat) if "PGA" in med else None
+        v = _at_nodes(med["PGV"], sg["PGV"], z).reshape(flat) if "PGV" in med else None
+    mm = None if m is None else np.broadcast_to(m[..., None, None], nodes_shape).reshape(flat)
+    p = model.evaluate(s, a, mm, v).reshape(nodes_shape)
+    res = np.sum(w * p, axis=(-2, -1))
+    known = np.ones(res.shape, dtype=bool)
+    for im in med:
+        known &= np.isfinite(med[im] * sg[im])
+    return np.where(known, np.clip(res, 0.0, 1.0), np.nan)
