@@ -147,7 +147,7 @@ def test_fused_kernel_at_the_hypocentre_and_past_1000_km():
 
 def _spy_paths(monkeypatch):
     """Count the kernel calls by pruning path: gathered (1-D), masked rectangle, whole block."""
-    import seisliq.maps.scenario as scen
+    import seisliq.maps.scenario_blocks as scen
 
     calls = {"gathered": 0, "masked": 0, "whole": 0}
     kernel = scen.chain_into

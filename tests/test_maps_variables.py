@@ -13,7 +13,7 @@ from numpy.testing import assert_array_equal
 
 from seisliq.cli import main
 from seisliq.maps import EARTH_RADIUS_KM, SCENARIO_VARIABLES, Event, Grid, SoilFields, scenario_map
-from seisliq.maps import scenario as scenario_module
+from seisliq.maps import scenario_blocks as blocks_module
 from seisliq.maps import shortcut as shortcut_module
 
 NIIGATA = Event(magnitude=7.6, longitude=139.2, latitude=38.4, depth_km=40.0, name="Niigata 1964")
@@ -62,7 +62,7 @@ def test_selection_equals_full_map_bit_for_bit(scene, soil_kind, prune, monkeypa
     grid, soils = scene
     soil = soils[soil_kind]
     # 256-cell blocks (3 rows): blocks wholly beyond the reach, mostly near, and gathered
-    monkeypatch.setattr(scenario_module, "BLOCK_CELLS", 256)
+    monkeypatch.setattr(blocks_module, "BLOCK_CELLS", 256)
     full = scenario_map(NIIGATA, grid, soil, prune=prune)
     flag = full["domain_flag"].values
     assert (flag == 5).any() == prune
@@ -165,10 +165,10 @@ def test_flag_only_shortcut_equals_the_chain(scene, band, depth_km, monkeypatch)
     # the chain on the band between; equal to the full map bit for bit
     grid, _ = scene
     event = Event(magnitude=7.6, longitude=139.2, latitude=38.4, depth_km=depth_km)
-    monkeypatch.setattr(scenario_module, "BLOCK_CELLS", 256)
+    monkeypatch.setattr(blocks_module, "BLOCK_CELLS", 256)
     monkeypatch.setattr(shortcut_module, "SHORTCUT_BAND", band)
     used = []
-    real = scenario_module._flags_by_reach
+    real = blocks_module.flags_by_reach
 
     def spy(out, geo_b, sc, *args):
         done = real(out, geo_b, sc, *args)
@@ -185,7 +185,7 @@ def test_flag_only_shortcut_equals_the_chain(scene, band, depth_km, monkeypatch)
         )
         return done
 
-    monkeypatch.setattr(scenario_module, "_flags_by_reach", spy)
+    monkeypatch.setattr(blocks_module, "flags_by_reach", spy)
     full = scenario_map(event, grid, "clay")
     assert not used  # the full map never takes the shortcut
     for sel in (("liquefiable",), ("domain_flag",)):

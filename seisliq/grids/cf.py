@@ -31,6 +31,7 @@ __all__ = [
     "PAPER_REFERENCE",
     "VARIABLE_ATTRS",
     "base_dataset",
+    "is_dask",
     "write_netcdf",
 ]
 
@@ -294,7 +295,8 @@ def encoding_for(ds: xr.Dataset, chunks: tuple[int, int] = (256, 256), complevel
     return enc
 
 
-def _is_dask(data) -> bool:
+def is_dask(data) -> bool:
+    """Whether ``data`` is a dask array (computed lazily, chunk by chunk)."""
     return hasattr(data, "dask")
 
 
@@ -336,7 +338,7 @@ def write_netcdf(
     if not folder.is_dir():
         raise ValueError(f"output folder does not exist: {folder}")
     encoding = encoding_for(ds, complevel=complevel)
-    streamed = [v for v in ds.data_vars if ds[v].dims == ("lat", "lon") and _is_dask(ds[v].data)]
+    streamed = [v for v in ds.data_vars if ds[v].dims == ("lat", "lon") and is_dask(ds[v].data)]
     try:
         if not streamed:
             return atomic_write(

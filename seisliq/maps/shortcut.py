@@ -38,7 +38,7 @@ _SHORTCUT_SLOTS = (42, 43, 44)
 
 
 @dataclass(frozen=True)
-class _Shortcut:
+class Shortcut:
     """Haversine thresholds of the flag-only shortcut: h below ``h_in`` is within the reach
     (liquefiable, computed), above ``h_out`` beyond it; ``h_law``: a block reaching it (eq 7's
     1000 km end) takes the chain; ``at_zero``: a surface event, whose epicentre cell does too."""
@@ -53,7 +53,7 @@ def _haversine_of(epi_km: float) -> float:
     return float(np.sin(epi_km / (2.0 * EARTH_RADIUS_KM)) ** 2)
 
 
-def _flag_shortcut(terms: SoilTerms | None, variables, kwargs: dict) -> _Shortcut | None:
+def flag_shortcut(terms: SoilTerms | None, variables, kwargs: dict) -> Shortcut | None:
     """The thresholds of the flag-only shortcut, or None where it does not apply.
 
     It applies when only ``liquefiable``/``domain_flag`` are selected, the soil is uniform,
@@ -87,7 +87,7 @@ def _flag_shortcut(terms: SoilTerms | None, variables, kwargs: dict) -> _Shortcu
     law_end = seismic.MAX_DISTANCE_KM**2 - depth * depth
     if law_end <= 0 or hi * hi >= law_end * (1 - SHORTCUT_BAND) ** 2:
         return None  # the band reaches eq 7's end (or the event is deeper than it)
-    return _Shortcut(
+    return Shortcut(
         h_in=_haversine_of(reach * (1 - SHORTCUT_BAND)),
         h_out=_haversine_of(hi),
         h_law=_haversine_of(np.sqrt(law_end) * (1 - SHORTCUT_BAND)),
@@ -95,7 +95,7 @@ def _flag_shortcut(terms: SoilTerms | None, variables, kwargs: dict) -> _Shortcu
     )
 
 
-def _flags_by_reach(out, geo_b, sc: _Shortcut, scratch, terms, event, reach, kw) -> bool:
+def flags_by_reach(out, geo_b, sc: Shortcut, scratch, terms, event, reach, kw) -> bool:
     """The flag-only shortcut on one block (False: not applicable here, take the chain)."""
     along, across, wide = geo_b
     shape = (along.shape[0], wide.shape[1])
