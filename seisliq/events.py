@@ -36,6 +36,7 @@ __all__ = [
     "P_VELOCITY_KMS",
     "SLOW_VELOCITY_KMS",
     "Event",
+    "check_parse_size",
     "events_from_obspy",
     "match_event",
     "read_catalog",
@@ -225,6 +226,33 @@ _FIELDS = (
     "name",
     "source",
 )
+
+#: Interpreter, ObsPy, SciPy and pandas [bytes] (measured 141 MB; the base of every estimate of
+#: :mod:`seisliq.records.memory`).
+BASE_BYTES = 200 << 20
+#: Peak bytes per byte of a metadata file while it is parsed: StationXML or QuakeML into ObsPy
+#: objects, a CSV or JSON catalog into events (measured 17 with ``/usr/bin/time`` on a 1.2 MB
+#: StationXML of shared/data/strong_motion_world) [bytes].
+METADATA_BYTES_PER_BYTE = 25
+
+
+def check_parse_size(path: str | Path, budget: int | None, what: str) -> int:
+    """Refuse a metadata file (StationXML, QuakeML, a CSV or JSON catalog) whose parsing would
+    pass ``budget`` [bytes] (None: :func:`seisliq.grids.budget.default_budget`), about
+    :data:`METADATA_BYTES_PER_BYTE` per byte: ValueError with the estimate; return the
+    estimate [bytes] otherwise."""
+    from .grids.budget import default_budget, format_bytes
+
+    budget = default_budget() if budget is None else int(budget)
+    size = Path(path).stat().st_size
+    need = int(BASE_BYTES + METADATA_BYTES_PER_BYTE * size)
+    if need > budget:
+        raise ValueError(
+            f"{what}: a file of {format_bytes(size)} needs about {format_bytes(need)} to parse, "
+            f"more than the memory budget of {format_bytes(budget)}: give a larger --memory"
+        )
+    return need
+
 
 #: Deepest hypocentre accepted [km] (eq 7 ends at 1000 km; the deepest earthquakes are ~700 km).
 MAX_DEPTH_KM = 1000.0
@@ -465,11 +493,9 @@ def read_catalog(path: str | Path, memory: int | None = None) -> list[Event]:
     an event is out of its domains (naming the event and the field), when two events share an
     id, or when parsing it would pass the memory budget (``memory`` [bytes], default half the
     RAM, at most 4 GiB: :func:`seisliq.records.memory.check_metadata`)."""
-    from .records.memory import check_metadata
-
     path = Path(path)
     try:
-        check_metadata(path, memory, f"catalog {path}")
+        check_parse_size(path, memory, f"catalog {path}")
     except OSError as exc:
         raise ValueError(f"catalog {path}: {exc.strerror or exc}") from None
     suffix = path.suffix.lower()

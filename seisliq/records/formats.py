@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .memory import MSEED_HEAD_BYTES, check_header, check_text, mseed_head
-from .readers._common import FormatError
+from .readers._common import SAMPLING_RATE_RANGE_HZ, FormatError, check_sampling_rate
 
 __all__ = [
     "SAMPLING_RATE_RANGE_HZ",
@@ -87,26 +87,10 @@ def _waveform_plugins() -> list:
     return _WAVEFORM_PLUGINS
 
 
-#: Sampling rates accepted from a header [Hz]: strong-motion instruments record at 20 to 1000
-#: Hz (K-NET and KiK-net at 100 and 200 Hz); below 1 Hz no strong-motion band survives the
-#: processing, above 10 kHz no accelerograph records (a header value there is corrupt).
-SAMPLING_RATE_RANGE_HZ = (1.0, 10_000.0)
-
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _KNET_RATE = re.compile(rf"^\s*({_NUMBER})\s*Hz\s*$", re.IGNORECASE)
 #: ``3920(gal)/6170801``: the unit is checked by :func:`seisliq.records.units.knet_units_check`
 _KNET_SCALE = re.compile(rf"^\s*({_NUMBER})\s*\(([^)]*)\)\s*/\s*({_NUMBER})\s*$")
-
-
-def check_sampling_rate(rate: float, what: str) -> None:
-    """Refuse a sampling rate outside :data:`SAMPLING_RATE_RANGE_HZ` (ValueError naming
-    ``what``, the file and field it comes from)."""
-    lo, hi = SAMPLING_RATE_RANGE_HZ
-    if not (math.isfinite(rate) and lo <= rate <= hi):
-        raise ValueError(
-            f"{what}: sampling rate {rate:g} Hz is outside {lo:g}-{hi:g} Hz (the rates of "
-            "strong-motion instruments): a corrupt header"
-        )
 
 
 def _knet_field(header: list[str], name: str, pattern: re.Pattern, path: Path):

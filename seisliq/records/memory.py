@@ -10,7 +10,7 @@ The estimate of a trace is therefore
                + PEAK_BYTES_PER_SAMPLE x (its samples)
 
 and a trace whose estimate passes the budget (``seisliq records --memory``, default
-:func:`seisliq.maps.budget.default_budget`) is refused in the report with the estimate, before
+:func:`seisliq.grids.budget.default_budget`) is refused in the report with the estimate, before
 its samples are read where the header states their number (MiniSEED records, SAC, K-NET's
 duration and rate, the text formats' counts), else right after reading, before processing.
 
@@ -24,6 +24,10 @@ from __future__ import annotations
 import os
 import struct
 from pathlib import Path
+
+from ..events import BASE_BYTES, METADATA_BYTES_PER_BYTE
+from ..events import check_parse_size as check_metadata
+from ..grids.budget import default_budget, format_bytes
 
 __all__ = [
     "BASE_BYTES",
@@ -45,8 +49,6 @@ __all__ = [
     "record_bytes",
 ]
 
-#: Interpreter, ObsPy, SciPy and pandas [bytes] (measured 141 MB).
-BASE_BYTES = 200 << 20
 #: Peak bytes per sample of one component being processed (measured 68-99) [bytes].
 PEAK_BYTES_PER_SAMPLE = 120
 #: Bytes per sample of a component held until its folder is processed (the file's samples,
@@ -55,30 +57,11 @@ HELD_BYTES_PER_SAMPLE = 16
 #: Peak bytes per byte of a text file while it is parsed (lines, fields, numbers) [bytes]
 #: (:data:`seisliq.records.readers._common.MAX_TEXT_BYTES`).
 TEXT_BYTES_PER_BYTE = 20
-#: Peak bytes per byte of a metadata file while it is parsed: StationXML or QuakeML into ObsPy
-#: objects, a CSV or JSON catalog into events (measured 17 with ``/usr/bin/time`` on a 1.2 MB
-#: StationXML of shared/data/strong_motion_world) [bytes].
-METADATA_BYTES_PER_BYTE = 25
 #: SAC binary header: its size, and the word offsets of ``npts`` and ``nvhdr`` [bytes].
 _SAC_HEADER_BYTES = 632
 _SAC_NPTS, _SAC_NVHDR = 79 * 4, 76 * 4
 #: Bytes of a MiniSEED record read to find its length and sample count [bytes].
 MSEED_HEAD_BYTES = 64
-
-
-def default_budget() -> int:
-    """The default memory budget [bytes]: :func:`seisliq.maps.budget.default_budget` (half the
-    physical memory, at most 4 GiB), as ``seisliq map --memory``."""
-    from ..maps.budget import default_budget as maps_default
-
-    return maps_default()
-
-
-def format_bytes(n: float) -> str:
-    """``n`` bytes as a short human number (:func:`seisliq.maps.budget.format_bytes`)."""
-    from ..maps.budget import format_bytes as maps_format
-
-    return maps_format(n)
 
 
 class RecordMemoryError(ValueError):
@@ -113,21 +96,6 @@ def check_text(size: int, budget: int, held: int = 0, source: str = "text") -> i
     if need > budget:
         raise RecordMemoryError(
             f"a {source} file of {format_bytes(size)} needs about {format_bytes(need)} to parse, "
-            f"more than the memory budget of {format_bytes(budget)}: give a larger --memory"
-        )
-    return need
-
-
-def check_metadata(path: str | os.PathLike, budget: int | None, what: str) -> int:
-    """Refuse a metadata file (StationXML, QuakeML, a CSV or JSON catalog) whose parsing would
-    pass ``budget`` (None: :func:`default_budget`), about :data:`METADATA_BYTES_PER_BYTE` per
-    byte; return the estimate [bytes] otherwise."""
-    budget = default_budget() if budget is None else int(budget)
-    size = Path(path).stat().st_size
-    need = int(BASE_BYTES + METADATA_BYTES_PER_BYTE * size)
-    if need > budget:
-        raise RecordMemoryError(
-            f"{what}: a file of {format_bytes(size)} needs about {format_bytes(need)} to parse, "
             f"more than the memory budget of {format_bytes(budget)}: give a larger --memory"
         )
     return need

@@ -66,7 +66,7 @@ SAC_DEPTH_METRES_ABOVE = 1000.0
 #: Largest plausible peak ground acceleration [g]: the largest recorded is about 4.4 g
 #: (IWTH25, 2008 Iwate-Miyagi Nairiku; Aoi et al. 2008, Science 322, 727-730,
 #: doi:10.1126/science.1163113); 10 g leaves room for a larger one, not for a corrupt sample
-#: (a K-NET spike gave Γ 5e28) or a unit error. As ``seisliq.maps.readers.shakemap_grid``.
+#: (a K-NET spike gave Γ 5e28) or a unit error. As ``seisliq.fields.shakemap_grid``.
 MAX_PGA_G = 10.0
 #: Start of the note of a header station position that is not on the Earth (not used).
 POSITION_NOTE = "station position not used"

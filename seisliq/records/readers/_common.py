@@ -31,10 +31,12 @@ __all__ = [
     "CUT_NOTE",
     "MAX_TEXT_BYTES",
     "PROCESSING_STAGES",
+    "SAMPLING_RATE_RANGE_HZ",
     "STANDARD_GRAVITY",
     "FormatError",
     "NotATimeSeries",
     "channel_code",
+    "check_sampling_rate",
     "dms",
     "fixed_width",
     "fortran_format",
@@ -71,6 +73,24 @@ ACCELERATION_UNITS = {
 
 #: Start of the note of a trace read from a file whose end is missing (the record is flagged).
 CUT_NOTE = "file cut short"
+
+
+#: Sampling rates accepted from a header [Hz]: strong-motion instruments record at 20 to 1000
+#: Hz (K-NET and KiK-net at 100 and 200 Hz); below 1 Hz no strong-motion band survives the
+#: processing, above 10 kHz no accelerograph records (a header value there is corrupt).
+SAMPLING_RATE_RANGE_HZ = (1.0, 10_000.0)
+
+
+def check_sampling_rate(rate: float, what: str) -> None:
+    """Refuse a sampling rate outside :data:`SAMPLING_RATE_RANGE_HZ` (ValueError naming
+    ``what``, the file and field it comes from); used by
+    :mod:`seisliq.records.formats` and the readers.."""
+    lo, hi = SAMPLING_RATE_RANGE_HZ
+    if not (math.isfinite(rate) and lo <= rate <= hi):
+        raise ValueError(
+            f"{what}: sampling rate {rate:g} Hz is outside {lo:g}-{hi:g} Hz (the rates of "
+            "strong-motion instruments): a corrupt header"
+        )
 
 
 class FormatError(ValueError):

@@ -161,7 +161,7 @@ def read(path: str | Path) -> Stream:
     """Stream of an AFAD file: its three acceleration components, in column order [m s-2]."""
     from obspy import Stream
 
-    from ..formats import check_sampling_rate
+    from ._common import check_sampling_rate
 
     lines = read_lines(path, NAME)
     if not lines or _TITLE.search(next((ln for ln in lines if ln.strip()), "")) is None:

@@ -110,7 +110,7 @@ def read(path: str | Path) -> Stream:
     """Stream of one SMC acceleration time series in m s-2 (module docstring)."""
     from obspy import Stream
 
-    from ..formats import check_sampling_rate
+    from ._common import check_sampling_rate
 
     lines = read_lines(path, NAME)
     if len(lines) < _HEADER_LINES:
