@@ -178,3 +178,57 @@ def test_scenario_file(tmp_path):
     for text in ("[event]\nmw = 6\n", "[event]\nmw = 6\n[grid]\nbbox = [0, 0, 1, 1]\nres = 0.1\n"):
         bad.write_text(text)
         assert main(["map", "--scenario", str(bad), "-o", str(tmp_path / "b.nc")]) == 2
+
+
+def _same_files(a, b) -> None:
+    """Two netCDF maps hold the same variables, values (bit for bit), dtypes and attributes,
+    the ``history`` (a time stamp and the command line) excepted."""
+    with xr.open_dataset(a, decode_cf=False) as x, xr.open_dataset(b, decode_cf=False) as y:
+        assert sorted(x.variables) == sorted(y.variables)
+        for name in x.variables:
+            assert x[name].dtype == y[name].dtype, name
+            assert x[name].dims == y[name].dims, name
+            assert np.array_equal(x[name].values, y[name].values, equal_nan=True), name
+            np.testing.assert_equal(dict(x[name].attrs), dict(y[name].attrs), err_msg=name)
+        drop = {"history"}
+        assert set(x.attrs) == set(y.attrs)
+        np.testing.assert_equal(
+            {k: v for k, v in x.attrs.items() if k not in drop},
+            {k: v for k, v in y.attrs.items() if k not in drop},
+        )
+
+
+@pytest.mark.parametrize(
+    ("argv", "fields"),
+    [
+        (
+            ["--shaking", "paper", "--no-land-mask", "--sinking-duration", "30"],
+            dict(shaking="paper", land_mask=False, sinking_duration=30.0),
+        ),
+        (
+            ["--vs30", "300", "--sinking-duration", "model"],
+            dict(shaking="gmm", vs30=300.0, sinking_duration="model"),
+        ),
+    ],
+    ids=["paper-30s", "gmm-duration-model"],
+)
+def test_build_map_alone_reproduces_the_command(tmp_path, argv, fields):
+    # issue 23: everything `seisliq map` computes is in build_map (the sinking step too), so
+    # the library call and the command write the same file
+    from seisliq.events import Event
+    from seisliq.maps import MapRequest, build_map, write_netcdf
+
+    event = "Mw=7 lon=139 lat=38 depth=20"
+    cli = tmp_path / "cli.nc"
+    base = ["map", "--event", event, "--bbox=138.5,37.5,139.5,38.5", "--res", "0.25"]
+    assert main([*base, *argv, "-o", str(cli)]) == 0
+    req = MapRequest(event=Event.parse(event), bbox=(138.5, 37.5, 139.5, 38.5), res=0.25, **fields)
+    ds, _, _ = build_map(req)
+    assert "building_sinking_after_duration" in ds
+    lib = tmp_path / "lib.nc"
+    write_netcdf(ds, lib)
+    _same_files(cli, lib)
+    with xr.open_dataset(lib) as saved:
+        sink = saved["building_sinking_after_duration"]
+        assert np.isfinite(sink.values).any()
+        assert np.nanmax(sink.values) <= np.nanmax(saved["building_sinking"].values)

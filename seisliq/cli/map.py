@@ -15,8 +15,17 @@ The options become a :class:`seisliq.maps.request.MapRequest`; the library does 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import sys
+from pathlib import Path
+from urllib.parse import urlparse
 
 import numpy as np
+
+from seisliq import maps
+from seisliq._io import check_output
+from seisliq.events import Event
 
 from ._args import (
     Renamed,
@@ -45,6 +54,16 @@ def register(subparsers) -> None:
         f"written to ./{DEFAULT_NC} and ./{DEFAULT_PNG}.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    _input_options(p)
+    _shaking_options(p)
+    _grid_options(p)
+    _soil_options(p)
+    _output_options(p)
+    p.set_defaults(handler=run)
+
+
+def _input_options(p: argparse.ArgumentParser) -> None:
+    """The source of the event and its shaking (one of)."""
     src = p.add_argument_group("input (one of)")
     src.add_argument(
         "--event", type=nonempty, help='scenario event, e.g. "Mw=7.6 lon=139.2 lat=38.4 depth=40"'
@@ -53,6 +72,10 @@ def register(subparsers) -> None:
     src.add_argument(
         "--scenario", type=nonempty, metavar="TOML", help="scenario file ([event], [grid], [soil])"
     )
+
+
+def _shaking_options(p: argparse.ArgumentParser) -> None:
+    """The shaking route and its options."""
     shake = p.add_argument_group("shaking")
     shake.add_argument(
         "--shaking",
@@ -81,6 +104,10 @@ def register(subparsers) -> None:
     shake.add_argument(
         "--uncertainty", type=nonempty, metavar="XML", help="ShakeMap uncertainty.xml"
     )
+
+
+def _grid_options(p: argparse.ArgumentParser) -> None:
+    """The map's cells."""
     grid = p.add_argument_group("grid")
     grid.add_argument(
         "--bbox",
@@ -89,6 +116,10 @@ def register(subparsers) -> None:
     )
     grid.add_argument("--res", type=positive, default=None, help="cell size [degrees] (0.02)")
     grid.add_argument("--template", metavar="NC", help="take the grid from a netCDF file")
+
+
+def _soil_options(p: argparse.ArgumentParser) -> None:
+    """The soil, its uncertainty and the threshold."""
     soil = p.add_argument_group("soil and its uncertainty")
     soil.add_argument("--soil", default=None, help="preset: clay, sand, quicksand, beads, dem")
     soil.add_argument("--mu", type=nonnegative, help="friction coefficient [-] (the median)")
@@ -136,6 +167,10 @@ def register(subparsers) -> None:
         help="route paper only: eq 7 as printed, continuous (capped), or fitted on records",
     )
     soil.add_argument("--no-land-mask", action="store_true", help="map cells at sea too")
+
+
+def _output_options(p: argparse.ArgumentParser) -> None:
+    """Outputs, memory and execution."""
     out = p.add_argument_group("output and execution")
     out.add_argument("-o", "--output", default=None, help=f"netCDF file (./{DEFAULT_NC})")
     out.add_argument("--plot", metavar="PNG", help="also draw the map to this PNG")
@@ -165,15 +200,13 @@ def register(subparsers) -> None:
         metavar="NAME,...",
         help="write only these variables (domain_flag is always kept); default: all",
     )
-    p.set_defaults(handler=run)
 
 
-def _sinking_duration(value: str | None) -> float | None:
-    """``--sinking-duration``: seconds (finite, >= 0), or "model" (None: the duration model)."""
-    import math
-
+def _sinking_duration(value: str | None) -> float | str | None:
+    """``--sinking-duration``: seconds (finite, >= 0), "model" (the duration model), or None
+    (no sinking step)."""
     if value is None or value == "model":
-        return None
+        return value
     try:
         d = float(value)
     except ValueError:
@@ -186,17 +219,12 @@ def _sinking_duration(value: str | None) -> float | None:
 
 
 def _window() -> int:
-    import os
-
     return max(1, min(os.cpu_count() or 1, 8))
 
 
 def warn_if_remote(address: str) -> None:
     """A dask scheduler runs the code its clients send; one on another machine can run code
     here too (results are unpickled). Say so when the address is not this machine's."""
-    import sys
-    from urllib.parse import urlparse
-
     host = urlparse(address if "://" in address else f"tcp://{address}").hostname or ""
     if host not in ("localhost", "127.0.0.1", "::1", "") and not host.startswith("127."):
         print(
@@ -215,8 +243,6 @@ def _chunks(text: str) -> int | str:
 
 def _number_or_path(text: str | None, option: str):
     """A finite number >= 0, or the path of an existing raster file."""
-    from pathlib import Path
-
     if text is None:
         return None
     if not text.strip():
@@ -235,7 +261,8 @@ def _number_or_path(text: str | None, option: str):
         raise ValueError(f"{option}: {exc}") from None
 
 
-def _bbox(text: str) -> tuple[float, float, float, float]:
+def parse_bbox(text: str) -> tuple[float, float, float, float]:
+    """``--bbox W,S,E,N`` [degrees], checked (one line naming the option otherwise)."""
     try:
         w, s, e, n = (float(x) for x in text.split(","))
     except ValueError:
@@ -282,6 +309,8 @@ _OPTION_OF = {
     "res": "--res",
     "chunks": "--chunks",
     "frequency_law": "--frequency-law",
+    "vs30": "--vs30",
+    "sinking_duration": "--sinking-duration",
 }
 
 
@@ -308,11 +337,6 @@ def _check_options(args, shaking: str) -> None:
             "--scheduler: the shakemap route maps a ShakeMap grid in memory; a dask scheduler "
             "computes the chunks of the gmm and paper routes"
         )
-    if args.vs30 is not None and shaking != "gmm" and args.sinking_duration != "model":
-        raise ValueError(
-            f"--vs30: the site term of the gmm route (and of --sinking-duration model); the "
-            f"{shaking} route does not use it"
-        )
 
 
 def request_from_args(args):
@@ -328,10 +352,7 @@ def request_from_args(args):
         raise ValueError(_option_names(str(exc))) from None
 
 
-def _request(args, shaking: str):
-    from seisliq.events import Event
-    from seisliq.maps.request import MapRequest
-
+def _request(args, shaking: str) -> maps.MapRequest:
     overrides = {
         k: v
         for k, v in (
@@ -342,13 +363,13 @@ def _request(args, shaking: str):
         )
         if v is not None
     }
-    return MapRequest(
+    return maps.MapRequest(
         shaking=shaking,
         event=Event.parse(args.event) if args.event is not None else None,
         shakemap=args.shakemap,
-        uncertainty=args.uncertainty,
+        uncertainty_xml=args.uncertainty,
         scenario=args.scenario,
-        bbox=_bbox(args.bbox) if args.bbox is not None else None,
+        bbox=parse_bbox(args.bbox) if args.bbox is not None else None,
         res=args.res,
         template=args.template,
         soil=args.soil,
@@ -376,25 +397,44 @@ def _request(args, shaking: str):
         prune=not args.no_prune,
         memory=args.memory,
         window=_window(),
+        sinking_duration=_sinking_duration(args.sinking_duration),
     )
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from seisliq._io import check_output
-    from seisliq.maps import write_netcdf
-    from seisliq.maps.budget import default_budget
-    from seisliq.maps.request import build_map
-    from seisliq.maps.summary import summarize
-
+    """``seisliq map``: the request of the options, its outputs checked before any work,
+    :func:`seisliq.maps.build_map`, then the netCDF (and the GeoTIFFs, the PNG)."""
     req = request_from_args(args)
     default_run = req.event is None and req.shakemap is None and req.scenario is None
+    output, plot = _checked_outputs(args, req, default_run)
+    if args.scheduler is not None:
+        warn_if_remote(args.scheduler)
+    ds, names, notes = maps.build_map(req)
+    if default_run and args.output is None:
+        output = check_output(names.get("netcdf", DEFAULT_NC), "--output")
+    for note in notes:
+        print(note)
+    if args.scheduler:
+        from distributed import Client  # optional heavy dependency: only with --scheduler
+
+        with Client(args.scheduler):
+            maps.write_netcdf(ds, output)
+    else:
+        maps.write_netcdf(ds, output)
+    print(f"wrote {output.resolve()}")
+    print(maps.summarize(output))
+    _write_extras(args, output, plot)
+    return 0
+
+
+def _checked_outputs(args, req, default_run: bool) -> tuple[Path, str | None]:
+    """(the netCDF path, the PNG path or None), refused before any work when they cannot be
+    written or would replace an input."""
     inputs = [
         a
         for a in (
             req.shakemap,
-            req.uncertainty,
+            req.uncertainty_xml,
             req.scenario,
             req.template,
             req.soil_file,
@@ -421,43 +461,27 @@ def run(args) -> int:
                     f"--geotiff {args.geotiff}: holds the input {q}, which a GeoTIFF of the "
                     "same name would replace; choose another folder"
                 )
-    if args.scheduler is not None:
-        warn_if_remote(args.scheduler)
-    sink_duration = _sinking_duration(args.sinking_duration)
-    ds, names, notes = build_map(req, args.memory if args.memory is not None else default_budget())
-    if args.sinking_duration is not None:
-        from seisliq.maps.sinking import add_sinking_after_duration
+    return output, plot
 
-        vs30 = req.vs30 if isinstance(req.vs30, int | float) else None
-        ds = add_sinking_after_duration(ds, duration=sink_duration, event=req.event, vs30=vs30)
-    if default_run and args.output is None:
-        output = check_output(names.get("netcdf", DEFAULT_NC), "--output")
-    for note in notes:
-        print(note)
-    if args.scheduler:
-        from distributed import Client
 
-        with Client(args.scheduler):
-            write_netcdf(ds, output)
-    else:
-        write_netcdf(ds, output)
-    print(f"wrote {output.resolve()}")
-    print(summarize(output))
+def _write_extras(args, output: Path, plot: str | None) -> None:
+    """The GeoTIFFs and the PNG, from the netCDF as written."""
+    if args.geotiff is None and not plot:
+        return
+    import xarray as xr  # heavy (~0.5 s): only when a GeoTIFF or a figure is asked for
+
     if args.geotiff is not None:
-        import xarray as xr
-
-        from seisliq.maps.geotiff import write_geotiffs
-
         with xr.open_dataset(output) as saved:
-            paths = write_geotiffs(saved.load(), args.geotiff)
+            paths = maps.write_geotiffs(saved.load(), args.geotiff)
         print(f"wrote {len(paths)} GeoTIFF(s) to {Path(args.geotiff).resolve()}")
     if plot:
-        import xarray as xr
-
-        from seisliq.plot.maps import plot_map, save_figure
+        from seisliq.plot.maps import plot_map, save_figure  # matplotlib: only when plotting
 
         with xr.open_dataset(output) as saved:
             fig = plot_map(saved)
         save_figure(fig, plot)
         print(f"wrote {Path(plot).resolve()}")
-    return 0
+
+
+# renamed public (issue 23); kept for seisliq.cli.hazard until it imports parse_bbox
+_bbox = parse_bbox

@@ -7,6 +7,9 @@
   Γ, e, regime (eqs 1–2) and Γ/Γ_L.
 * :func:`write_netcdf` -- atomic, compressed, chunked netCDF-4; dask-backed maps stream chunk
   by chunk (and run on a ``dask.distributed`` cluster when a client is active).
+* :class:`MapRequest` and :func:`build_map` -- what ``seisliq map`` asks, as one library call
+  (the three shaking routes, the grid, the rasters, the memory budget, the sinking step):
+  ``build_map(request)`` gives the Dataset the command writes.
 
 xarray, dask, pandas and tifffile are imported inside the functions that need them; the NumPy
 cores are in :mod:`seisliq.maps.scenario` and :mod:`seisliq.maps.shakemap`.
@@ -20,8 +23,13 @@ from ..grids.cf import DOMAIN_FLAGS, write_netcdf
 from ..grids.geo import Grid, bilinear
 from .building import REFERENCE_BUILDING, Building
 from .default import default_scenario, load_scenario
+from .geotiff import write_geotiffs
+from .probabilistic import SoilUncertainty, gmm_map
+from .request import MapRequest, build_map, hazard_map
 from .scenario import SCENARIO_VARIABLES, footprint, reach_km, scenario_map
 from .shakemap import ShakeMapGrid, read_shakemap, shakemap_map
+from .sinking import add_sinking_after_duration
+from .summary import summarize
 
 __all__ = [
     "DEFAULT_LAYER_DEPTH",
@@ -32,13 +40,19 @@ __all__ = [
     "Building",
     "Event",
     "Grid",
+    "MapRequest",
     "ShakeMapGrid",
     "SoilFields",
+    "SoilUncertainty",
+    "add_sinking_after_duration",
     "bilinear",
+    "build_map",
     "default_scenario",
     "epicentral_km",
     "field_on_grid",
     "footprint",
+    "gmm_map",
+    "hazard_map",
     "load_scenario",
     "reach_km",
     "read_field",
@@ -46,5 +60,7 @@ __all__ = [
     "scenario_map",
     "shakemap_map",
     "soil_from_netcdf",
+    "summarize",
+    "write_geotiffs",
     "write_netcdf",
 ]

@@ -30,13 +30,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import theory
+from .._checks import renamed_keywords
 from ..constants import G
 from ..events import Event
+from ..fields.land import land_mask as compute_land
+from ..fields.land import land_source
 from ..fields.soil import SOIL_FIELDS, SoilFields, field_attrs
 from ..geo import epicentral_km
 from ..grids.cf import FLAG, LIQUEFIABLE_FILL, base_dataset
 from ..grids.geo import Grid
 from ..groundmotion import ShakingField
+from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
 from ..probability import (
     DEFAULT_MU_SIGMA_LN,
     DEFAULT_NODES,
@@ -45,6 +49,7 @@ from ..probability import (
     liquefaction_probability,
 )
 from .building import REFERENCE_BUILDING, Building
+from .scenario import check_map_event
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -275,8 +280,6 @@ def _gmm_cells(
     p_cut: float,
 ) -> tuple[dict[str, NDArray], ShakingField]:
     """The chain of :func:`gmm_map` on every cell of ``grid`` (flat arrays of its size)."""
-    from ..groundmotion.gmm import gmm_shaking
-
     n = grid.size
     lon2, lat2 = np.meshgrid(grid.lon, grid.lat)
     lon, lat = lon2.ravel(), lat2.ravel()
@@ -308,6 +311,7 @@ def _block(grid: Grid, rows: slice, cols: slice) -> Grid:
     return Grid(grid.lon[cols], grid.lat[rows])
 
 
+@renamed_keywords(uncertainty="soil_uncertainty")
 def gmm_map(
     event: Event,
     grid: Grid,
@@ -321,7 +325,7 @@ def gmm_map(
     dip: float | None = None,
     rake: float | None = None,
     length_km: float | None = None,
-    uncertainty: SoilUncertainty | None = None,
+    soil_uncertainty: SoilUncertainty | None = None,
     land_mask: bool = True,
     building: Building = REFERENCE_BUILDING,
     g: float = G,
@@ -340,7 +344,8 @@ def gmm_map(
     vs30 : float or (nlat, nlon) array   site term [m s-1] (:data:`DEFAULT_VS30`)
     gmm, tectonic, rupture, strike, dip, rake, length_km : see
         :func:`seisliq.groundmotion.gmm.gmm_shaking`
-    uncertainty : SoilUncertainty  μ, L and H uncertainty (default: σ_ln μ = 0.25 only)
+    soil_uncertainty : SoilUncertainty  μ, L and H uncertainty (default: σ_ln μ = 0.25 only;
+                                  keyword ``uncertainty`` until seisliq 0.3)
     land_mask : bool              mask the cells at sea (default True)
     building, g, p_cut            the section-7.2 building, gravity, the ``liquefiable`` cut
     max_distance_km : float       no shaking beyond this rupture distance (default 300 km)
@@ -350,16 +355,11 @@ def gmm_map(
                                   for grids of any size (:func:`seisliq.maps.write_netcdf`
                                   streams it); equal to the in-memory map cell for cell
     """
-    from ..fields.land import land_mask as compute_land
-    from ..fields.land import land_source
-    from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
-    from .scenario import check_map_event
-
     check_map_event(event)
     if isinstance(soil, str):
         soil = SoilFields.from_soil(soil)
     soil.check_shape(grid.shape)
-    uncertainty = uncertainty or SoilUncertainty()
+    uncertainty = soil_uncertainty or SoilUncertainty()
     if not 0 < p_cut < 1:
         raise ValueError(f"p_cut out of domain: allowed 0 < p_cut < 1, got {p_cut}")
     gmm_kw = dict(
@@ -410,9 +410,7 @@ _INT8_VARIABLES = ("liquefiable", "land", "domain_flag")
 def _gmm_chunked(event, grid, soil, vs_grid, land_mask, chunks, args) -> dict:
     """Dask arrays of every variable of the GMM map, one task per block of cells: each block
     is :func:`_gmm_cells` on its sub-grid (the variables stacked, then split lazily)."""
-    import dask.array as da
-
-    from ..fields.land import land_mask as compute_land
+    import dask.array as da  # optional heavy dependency: only for a chunked map
 
     cy, cx = (chunks, chunks) if np.ndim(chunks) == 0 else tuple(chunks)
     if not (int(cy) >= 1 and int(cx) >= 1):

@@ -17,17 +17,32 @@ Routes (``shaking``):
 
 from __future__ import annotations
 
+import math
 import os
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
 from ..constants import G
 from ..events import Event
-from ..fields.soil import SoilFields
+from ..fields.rasters import field_on_grid, grid_from_file, soil_from_netcdf
+from ..fields.shakemap_grid import read_shakemap
+from ..fields.soil import SOIL_FIELDS, SoilFields
 from ..geo import EARTH_RADIUS_KM
+from ..grids.budget import check_in_memory, choose_chunks, default_budget
+from ..grids.cf import FLAG, reflag_uncovered
 from ..grids.geo import Grid
 from ..groundmotion import ROUTES
+from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
+from ..probability import DEFAULT_MU_SIGMA_LN, DEFAULT_NODES, exceedance
+from ..theory import gamma_l_dry_layer
+from .default import default_scenario, load_scenario
+from .probabilistic import DEFAULT_P_CUT, DEFAULT_VS30, SoilUncertainty, gmm_map
+from .scenario import check_map_event, reach_km, scenario_map
+from .shakemap import shakemap_map
+from .sinking import add_sinking_after_duration
+from .summary import auto_bbox
 
 __all__ = ["DEFAULT_RES", "MapRequest", "build_map", "hazard_map"]
 
@@ -44,7 +59,7 @@ class MapRequest:
     shaking: str = "gmm"
     event: Event | None = None
     shakemap: str | os.PathLike | None = None
-    uncertainty: str | os.PathLike | None = None
+    uncertainty_xml: str | os.PathLike | None = None
     scenario: str | os.PathLike | None = None
     grid: Grid | None = None
     bbox: tuple[float, float, float, float] | None = None
@@ -75,15 +90,29 @@ class MapRequest:
     prune: bool = True
     memory: int | None = None
     window: int = 1
+    sinking_duration: float | str | None = None
+    #: the old name of ``uncertainty_xml`` (deprecated, until seisliq 0.3)
+    uncertainty: InitVar[str | os.PathLike | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, uncertainty: str | os.PathLike | None) -> None:
+        if uncertainty is not None:
+            if self.uncertainty_xml is not None:
+                raise TypeError("MapRequest() got both 'uncertainty' (deprecated) and "
+                                "'uncertainty_xml'")  # fmt: skip
+            warnings.warn(
+                "MapRequest(): keyword 'uncertainty' is deprecated and will be removed in "
+                "seisliq 0.3; use 'uncertainty_xml' (the ShakeMap's uncertainty.xml)",
+                DeprecationWarning,
+                stacklevel=3,
+            )
+            self.uncertainty_xml = uncertainty
         if self.shaking not in ROUTES:
             raise ValueError(f"shaking must be one of {', '.join(ROUTES)}, got {self.shaking!r}")
         if self.shaking == "shakemap" and self.shakemap is None:
             raise ValueError("shaking 'shakemap' needs a ShakeMap grid.xml (--shakemap)")
         if self.shaking != "shakemap" and self.shakemap is not None:
             raise ValueError("a ShakeMap gives the shaking: use shaking 'shakemap' with it")
-        if self.uncertainty is not None and self.shaking != "shakemap":
+        if self.uncertainty_xml is not None and self.shaking != "shakemap":
             raise ValueError("an uncertainty grid goes with shaking 'shakemap'")
         if self.frequency_law != "paper" and self.shaking != "paper":
             raise ValueError(
@@ -91,6 +120,26 @@ class MapRequest:
                 f"the {self.shaking} route's shaking comes with its own"
             )
         self._check_contradictions()
+        self._check_sinking()
+
+    def _check_sinking(self) -> None:
+        """``sinking_duration``: None (no sinking step), "model" (the duration model) or a
+        duration in s (finite, >= 0); ``vs30`` only where a route or that model uses it."""
+        d = self.sinking_duration
+        if d is not None and not (isinstance(d, str) and d == "model"):
+            try:
+                ok = not isinstance(d, str) and math.isfinite(float(d)) and float(d) >= 0
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError(
+                    f"sinking_duration: allowed finite and >= 0 s or 'model', got {d!r}"
+                )
+        if self.vs30 is not None and self.shaking != "gmm" and d != "model":
+            raise ValueError(
+                "vs30: the site term of the gmm route (and of sinking_duration model); the "
+                f"{self.shaking} route does not use it"
+            )
 
     def _check_contradictions(self) -> None:
         """Options that another option makes meaningless are refused, one line naming both
@@ -158,10 +207,8 @@ class MapRequest:
             )
 
 
-def _uncertainty(req: MapRequest):
-    from ..probability import DEFAULT_MU_SIGMA_LN, DEFAULT_NODES
-    from .probabilistic import SoilUncertainty
-
+def _soil_uncertainty(req: MapRequest) -> SoilUncertainty:
+    """The μ, L and H uncertainty of the request (defaults where not given)."""
     return SoilUncertainty(
         mu_sigma_ln=DEFAULT_MU_SIGMA_LN if req.mu_sigma_ln is None else req.mu_sigma_ln,
         water_table_depth_sd=req.water_table_depth_sd,
@@ -175,8 +222,6 @@ DEFAULT_TECTONIC = "active"
 
 
 def _p_cut(req: MapRequest) -> float:
-    from .probabilistic import DEFAULT_P_CUT
-
     return DEFAULT_P_CUT if req.p_cut is None else req.p_cut
 
 
@@ -195,10 +240,6 @@ def _gmm_kwargs(req: MapRequest) -> dict:
 def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -> float:
     """Largest epicentral distance [km] at which the route's p_liquefaction reaches P_REACH for
     the grid's most susceptible uniform soil, from a profile of sites east of the epicentre."""
-    from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
-    from ..probability import exceedance
-    from ..theory import gamma_l_dry_layer
-
     r = np.linspace(0.0, MAX_DISTANCE_KM, 151)
     lat = np.full(r.size, event.latitude)
     dlon = np.degrees(r / (EARTH_RADIUS_KM * max(np.cos(np.radians(event.latitude)), 0.05)))
@@ -208,7 +249,7 @@ def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -
     gl = np.nanmin(
         gamma_l_dry_layer(mu, soil.rho_g, soil.water_table_depth, soil.layer_depth, soil.rho_w)
     )
-    unc = _uncertainty(req)
+    unc = _soil_uncertainty(req)
     with np.errstate(divide="ignore", invalid="ignore"):
         x = np.log(shaking.pga_median / G)
     s = np.hypot(shaking.pga_sigma_ln, unc.mu_sigma_ln)
@@ -224,11 +265,6 @@ def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -
 def _grid_and_soil(req: MapRequest, budget: int | None = None):
     """(event, grid, soil, output names of a scenario file, notes, the ShakeMap read (or
     None), and the cells each raster input leaves without a value: name -> bool mask)."""
-    from ..fields.rasters import field_on_grid, grid_from_file, soil_from_netcdf
-    from .default import default_scenario, load_scenario
-    from .scenario import reach_km
-    from .summary import auto_bbox
-
     notes: list[str] = []
     names: dict = {}
     missing: dict[str, np.ndarray] = {}
@@ -237,8 +273,6 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
     event = req.event
     soil = req.soil
     if req.shaking == "shakemap":
-        from ..fields.shakemap_grid import read_shakemap
-
         sm = read_shakemap(req.shakemap, fields=("PGA", "PGV", "STDPGA"), memory=budget)
         event = sm.to_event()
         grid = sm.grid
@@ -263,8 +297,6 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
         if grid is None:
             vs = req.vs30 if isinstance(req.vs30, int | float) else None
             if req.shaking == "gmm":
-                from .probabilistic import DEFAULT_VS30
-
                 reach = gmm_reach_km(event, soil, vs if vs is not None else DEFAULT_VS30, req)
                 notes.append(f"extent: p_liquefaction >= {P_REACH:g} out to {reach:.0f} km")
             else:
@@ -301,8 +333,6 @@ def _flag_uncovered(ds, missing: dict):
     """``domain_flag`` = ``outside_raster`` on the cells a raster input left without a value
     (flagged by the chain as soil out of domain, or, for Vs30, beyond the model's distance);
     the dataset says which rasters and how many cells."""
-    from ..grids.cf import FLAG, reflag_uncovered
-
     if not missing:
         return ds
     among = (FLAG["soil_out_of_domain"], FLAG["beyond_gmm_distance"])
@@ -318,13 +348,11 @@ def _flag_uncovered(ds, missing: dict):
 
 
 def build_map(req: MapRequest, budget: int | None = None):
-    """(Dataset, output names of a scenario file, notes) of a request; the memory the map
-    needs is checked against ``budget`` before anything large is allocated."""
-    from ..grids.budget import check_in_memory, choose_chunks, default_budget
-
+    """(Dataset, output names of a scenario file, notes) of a request -- everything
+    ``seisliq map`` computes (the command then writes the Dataset); the memory the map needs
+    is checked against ``budget`` (default: ``req.memory``, else
+    :func:`seisliq.grids.budget.default_budget`) before anything large is allocated."""
     if req.event is not None:
-        from .scenario import check_map_event
-
         check_map_event(req.event)
     if budget is None:
         budget = req.memory if req.memory is not None else default_budget()
@@ -344,9 +372,6 @@ def build_map(req: MapRequest, budget: int | None = None):
         )
         notes.append(f"{grid.size:,} cells, {why}")
     if req.shaking == "gmm":
-        from ..fields.rasters import field_on_grid
-        from .probabilistic import DEFAULT_VS30, gmm_map
-
         vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
         if isinstance(vs30, str | os.PathLike):
             vs30 = field_on_grid(vs30, grid, argument="vs30")
@@ -357,28 +382,24 @@ def build_map(req: MapRequest, budget: int | None = None):
             grid,
             soil,
             vs30=vs30,
-            uncertainty=_uncertainty(req),
+            soil_uncertainty=_soil_uncertainty(req),
             land_mask=req.land_mask,
             p_cut=_p_cut(req),
             chunks=chunks,
             **_gmm_kwargs(req),
         )
     elif req.shaking == "shakemap":
-        from .shakemap import shakemap_map
-
         ds = shakemap_map(
             sm,
             soil,
             grid=grid,
-            uncertainty=req.uncertainty,
-            soil_uncertainty=_uncertainty(req),
+            uncertainty_xml=req.uncertainty_xml,
+            soil_uncertainty=_soil_uncertainty(req),
             land_mask=req.land_mask,
             p_cut=_p_cut(req),
             memory=budget,
         )
     else:
-        from .scenario import scenario_map
-
         ds = scenario_map(
             event,
             grid,
@@ -387,20 +408,29 @@ def build_map(req: MapRequest, budget: int | None = None):
             prune=req.prune,
             variables=req.variables,
             probability=True,
-            mu_sigma_ln=_uncertainty(req).mu_sigma_ln,
+            mu_sigma_ln=_soil_uncertainty(req).mu_sigma_ln,
             land_mask=req.land_mask,
             frequency_law=req.frequency_law,
         )
     ds = _flag_uncovered(ds, missing)
     if req.variables is not None and req.shaking != "paper":
         ds = _select(ds, req.variables)
+    if req.sinking_duration is not None:
+        ds = _sinking_after_duration(ds, req)
     return ds, names, notes
+
+
+def _sinking_after_duration(ds, req: MapRequest):
+    """The map with the building's sinking after the shaking's significant duration
+    (:func:`seisliq.maps.sinking.add_sinking_after_duration`): the request's duration, or the
+    duration model's for the request's event (the map's event by default) and Vs30."""
+    duration = None if req.sinking_duration == "model" else float(req.sinking_duration)
+    vs30 = req.vs30 if isinstance(req.vs30, int | float) else None
+    return add_sinking_after_duration(ds, duration=duration, event=req.event, vs30=vs30)
 
 
 def _select(ds, names: list[str]):
     """The map restricted to ``names``, the domain flag and the per-cell soil fields."""
-    from ..fields.soil import SOIL_FIELDS
-
     allowed = [v for v in ds.data_vars if ds[v].dims == ("lat", "lon")]
     bad = [v for v in names if v not in allowed]
     if bad:
@@ -424,7 +454,8 @@ def hazard_map(
                               ShakeMap's nodes)
     soil : SoilFields or str  the soil (default: clay; sand for a ShakeMap)
     shaking : {"gmm", "shakemap", "paper"}
-    options : the other fields of :class:`MapRequest` (vs30, gmm, tectonic, uncertainty...)
+    options : the other fields of :class:`MapRequest` (vs30, gmm, tectonic, uncertainty_xml,
+              sinking_duration...)
     """
     source = (
         {"shakemap": event_or_shakemap} if shaking == "shakemap" else {"event": event_or_shakemap}

@@ -23,13 +23,17 @@ import numpy as np
 from .. import seismic, theory
 from .._checks import renamed_keywords
 from ..constants import G
+from ..fields.land import land_mask as compute_land
+from ..fields.land import land_source
 from ..fields.rasters import field_on_grid
 from ..fields.shakemap_grid import ShakeMapGrid, check_values, read_shakemap
 from ..fields.soil import SoilFields, field_attrs
 from ..geo import epicentral_km
 from ..grids.cf import FLAG, LIQUEFIABLE_FILL, add_variable, base_dataset, reflag_uncovered
 from ..grids.geo import Grid, bilinear
+from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
 from .building import REFERENCE_BUILDING, Building
+from .probabilistic import SoilUncertainty, probability_chain
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -126,7 +130,7 @@ def _chain(gamma, pgv, lat, lon, soil, event, building, immersed_fraction, g, sh
     return {k: np.broadcast_to(v, shape) for k, v in out.items()}
 
 
-@renamed_keywords(water_table="water_table_depth")
+@renamed_keywords(water_table="water_table_depth", uncertainty="uncertainty_xml")
 def shakemap_map(
     shakemap: ShakeMapGrid | str | os.PathLike,
     soil: SoilFields | str = "sand",
@@ -137,8 +141,8 @@ def shakemap_map(
     immersed_fraction: float = 0.0,
     building: Building = REFERENCE_BUILDING,
     g: float = G,
-    uncertainty=None,
-    soil_uncertainty=None,
+    uncertainty_xml: ShakeMapGrid | str | os.PathLike | None = None,
+    soil_uncertainty: SoilUncertainty | None = None,
     land_mask: bool = False,
     p_cut: float = 0.5,
     memory: int | None = None,
@@ -159,10 +163,11 @@ def shakemap_map(
     immersed_fraction : float         V_im(0)/V_TOT of the building in eq 2 (0: on the surface)
     building : Building               section-7.2 building (its density enters eq 2)
     g : float                         gravitational acceleration [m s-2]; Γ = PGA/g in the file
-    uncertainty : path or ShakeMapGrid, optional
-        the event's ``uncertainty.xml``: with it (or with a grid that carries ``STDPGA``) the
-        map adds ``pga_median``, ``pga_sigma_ln`` and ``p_liquefaction`` (see
-        :mod:`seisliq.maps.probabilistic`), and ``liquefiable`` becomes p >= ``p_cut``
+    uncertainty_xml : path or ShakeMapGrid, optional
+        the event's ``uncertainty.xml`` (keyword ``uncertainty`` until seisliq 0.3): with it
+        (or with a grid that carries ``STDPGA``) the map adds ``pga_median``,
+        ``pga_sigma_ln`` and ``p_liquefaction`` (see :mod:`seisliq.maps.probabilistic`),
+        and ``liquefiable`` becomes p >= ``p_cut``
     soil_uncertainty : SoilUncertainty, optional   μ, L and H uncertainty of p
     land_mask : bool                  cells at sea are not mapped (flag ``at_sea``)
     p_cut : float                     the probability above which a cell is ``liquefiable``
@@ -175,43 +180,11 @@ def shakemap_map(
     usable value are NaN and ``domain_flag`` says why (``outside_shakemap``,
     ``shaking_unusable``, ``sigma_unusable``, ``outside_raster``).
     """
-    if isinstance(shakemap, ShakeMapGrid):
-        sm = shakemap
-    else:
-        sm = read_shakemap(shakemap, fields=("PGA", "PGV", "STDPGA"), memory=memory)
-    missing = [f for f in ("PGA", "PGV") if f not in sm.fields]
-    if missing:
-        raise ValueError(f"{sm.name}: no {' and '.join(missing)} field: not a shaking grid")
-    for name in ("PGA", "PGV"):  # a grid built in memory has not been through the reader
-        check_values(sm.name, name, sm.fields[name], sm.lon, sm.lat)
+    sm = _shaking_grid(shakemap, memory)
     target = grid or sm.grid
-    if isinstance(soil, str):
-        soil = SoilFields.from_soil(soil)
-    extra: dict = {}
-    water_missing = None
-    if water_table_depth is not None:
-        if np.ndim(water_table_depth) == 0 and not isinstance(
-            water_table_depth, (str, os.PathLike)
-        ):
-            extra["water_table_depth"] = float(water_table_depth)
-        else:
-            extra["water_table_depth"] = field_on_grid(
-                water_table_depth, target, argument="water_table_depth"
-            )
-            water_missing = np.isnan(extra["water_table_depth"])
-    if layer_depth is not None:
-        extra["layer_depth"] = layer_depth
-    if extra:
-        soil = soil.replace(**extra)
-    soil.check_shape(target.shape)
+    soil, water_missing = _soil_on(soil, target, water_table_depth, layer_depth)
     event = sm.to_event()
-    gamma, pgv = sm.fields["PGA"], sm.fields["PGV"]
-    inside = np.ones(target.shape, dtype=bool)
-    if grid is not None:
-        gamma = bilinear(sm.lon, sm.lat, gamma, target.lon, target.lat)
-        pgv = bilinear(sm.lon, sm.lat, pgv, target.lon, target.lat)
-        inside = np.isfinite(bilinear(sm.lon, sm.lat, np.zeros(sm.fields["PGA"].shape),
-                                      target.lon, target.lat))  # fmt: skip
+    gamma, pgv, inside = _shaking_on(sm, grid, target)
     shake_flag = _shaking_flag(gamma, pgv, inside)
     _refuse_unusable(sm, shake_flag, inside, target)
     values = soil.values()
@@ -233,11 +206,7 @@ def shakemap_map(
         **event.attrs(),
         **soil.attrs(),
         **building.attrs(),
-        "shakemap_id": sm.attrs.get("shakemap_id", ""),
-        "shakemap_version": sm.attrs.get("shakemap_version", ""),
-        "shakemap_code_version": sm.attrs.get("code_version", ""),
-        "shakemap_process_timestamp": sm.attrs.get("process_timestamp", ""),
-        "shakemap_units": ", ".join(f"{k}={v or '(empty)'}" for k, v in sm.units.items()),
+        **_shakemap_attrs(sm),
         "gravity": g,
         "immersed_fraction": immersed_fraction,
     }
@@ -245,12 +214,12 @@ def shakemap_map(
         target, f"Buoyancy-controlled liquefaction from ShakeMap: {event.name}", attrs
     )
     names = list(SHAKEMAP_VARIABLES)
-    sigma_known = uncertainty is not None or "STDPGA" in sm.fields
+    sigma_known = uncertainty_xml is not None or "STDPGA" in sm.fields
     if sigma_known:
         out.update(
             _probability(
                 sm,
-                uncertainty,
+                uncertainty_xml,
                 target if grid is not None else None,
                 out,
                 values,
@@ -265,26 +234,98 @@ def shakemap_map(
             "p_liquefaction",
         ]
     if land_mask:
-        from ..fields.land import land_mask as compute_land
-        from ..fields.land import land_source
-
-        sea = ~compute_land(target)
-        for name in list(out):
-            if name in ("epicentral_distance", "hypocentral_distance"):
-                continue
-            if name == "domain_flag":
-                out[name] = np.where(sea, np.int8(FLAG["at_sea"]), out[name]).astype(np.int8)
-            elif name in ("liquefiable", "regime"):
-                out[name] = np.where(sea, np.int8(0 if name == "liquefiable" else -1), out[name])
-                out[name] = out[name].astype(np.int8)
-            else:
-                out[name] = np.where(sea, np.nan, out[name])
-        out["land"] = (~sea).astype(np.int8)
-        names.insert(names.index("domain_flag"), "land")
+        _mask_sea(out, names, target)
         ds.attrs["land_mask"] = land_source()
     if sigma_known:
         ds.attrs["liquefiable_definition"] = f"p_liquefaction >= {p_cut:g}"
         ds.attrs["shaking_route"] = "shakemap"
+    _add_variables(ds, out, names, soil)
+    return ds
+
+
+def _shaking_grid(shakemap: ShakeMapGrid | str | os.PathLike, memory: int | None) -> ShakeMapGrid:
+    """The ShakeMap (read under the ``memory`` budget), its PGA and PGV checked."""
+    if isinstance(shakemap, ShakeMapGrid):
+        sm = shakemap
+    else:
+        sm = read_shakemap(shakemap, fields=("PGA", "PGV", "STDPGA"), memory=memory)
+    missing = [f for f in ("PGA", "PGV") if f not in sm.fields]
+    if missing:
+        raise ValueError(f"{sm.name}: no {' and '.join(missing)} field: not a shaking grid")
+    for name in ("PGA", "PGV"):  # a grid built in memory has not been through the reader
+        check_values(sm.name, name, sm.fields[name], sm.lon, sm.lat)
+    return sm
+
+
+def _soil_on(soil: SoilFields | str, target: Grid, water_table_depth, layer_depth):
+    """(the soil on ``target`` with the water table and layer depth given, the cells a
+    water-table raster leaves without a value or None)."""
+    if isinstance(soil, str):
+        soil = SoilFields.from_soil(soil)
+    extra: dict = {}
+    water_missing = None
+    if water_table_depth is not None:
+        if np.ndim(water_table_depth) == 0 and not isinstance(
+            water_table_depth, (str, os.PathLike)
+        ):
+            extra["water_table_depth"] = float(water_table_depth)
+        else:
+            extra["water_table_depth"] = field_on_grid(
+                water_table_depth, target, argument="water_table_depth"
+            )
+            water_missing = np.isnan(extra["water_table_depth"])
+    if layer_depth is not None:
+        extra["layer_depth"] = layer_depth
+    if extra:
+        soil = soil.replace(**extra)
+    soil.check_shape(target.shape)
+    return soil, water_missing
+
+
+def _shaking_on(sm: ShakeMapGrid, grid: Grid | None, target: Grid):
+    """(Γ, PGV, the cells inside the ShakeMap) on ``target``: the ShakeMap's own values on
+    its nodes, bilinear interpolation (NaN outside) on another grid."""
+    gamma, pgv = sm.fields["PGA"], sm.fields["PGV"]
+    inside = np.ones(target.shape, dtype=bool)
+    if grid is not None:
+        gamma = bilinear(sm.lon, sm.lat, gamma, target.lon, target.lat)
+        pgv = bilinear(sm.lon, sm.lat, pgv, target.lon, target.lat)
+        inside = np.isfinite(bilinear(sm.lon, sm.lat, np.zeros(sm.fields["PGA"].shape),
+                                      target.lon, target.lat))  # fmt: skip
+    return gamma, pgv, inside
+
+
+def _shakemap_attrs(sm: ShakeMapGrid) -> dict:
+    """The ShakeMap's provenance, as global attributes."""
+    return {
+        "shakemap_id": sm.attrs.get("shakemap_id", ""),
+        "shakemap_version": sm.attrs.get("shakemap_version", ""),
+        "shakemap_code_version": sm.attrs.get("code_version", ""),
+        "shakemap_process_timestamp": sm.attrs.get("process_timestamp", ""),
+        "shakemap_units": ", ".join(f"{k}={v or '(empty)'}" for k, v in sm.units.items()),
+    }
+
+
+def _mask_sea(out: dict, names: list[str], target: Grid) -> None:
+    """Cells at sea are not mapped: NaN, ``liquefiable`` 0, ``regime`` -1, flag ``at_sea``;
+    adds the ``land`` variable (in place)."""
+    sea = ~compute_land(target)
+    for name in list(out):
+        if name in ("epicentral_distance", "hypocentral_distance"):
+            continue
+        if name == "domain_flag":
+            out[name] = np.where(sea, np.int8(FLAG["at_sea"]), out[name]).astype(np.int8)
+        elif name in ("liquefiable", "regime"):
+            out[name] = np.where(sea, np.int8(0 if name == "liquefiable" else -1), out[name])
+            out[name] = out[name].astype(np.int8)
+        else:
+            out[name] = np.where(sea, np.nan, out[name])
+    out["land"] = (~sea).astype(np.int8)
+    names.insert(names.index("domain_flag"), "land")
+
+
+def _add_variables(ds, out: dict, names: list[str], soil: SoilFields) -> None:
+    """The map's variables in ``names`` order with their attributes, then the per-cell soil."""
     for name in names:
         add_variable(ds, name, out[name])
     ds["gamma"].attrs["comment"] = "PGA of the ShakeMap over g"
@@ -294,7 +335,6 @@ def shakemap_map(
     ds["energy_density"].attrs["long_name"] = "seismic energy density e = rho_g PGV^2"
     for name in soil.varying():
         add_variable(ds, name, getattr(soil, name), field_attrs(name))
-    return ds
 
 
 def _refuse_unusable(sm: ShakeMapGrid, shake_flag, inside, target: Grid) -> None:
@@ -315,27 +355,25 @@ def _refuse_unusable(sm: ShakeMapGrid, shake_flag, inside, target: Grid) -> None
 
 
 def _probability(
-    shakemap, uncertainty, target, out, soil_values, soil_uncertainty, p_cut, memory=None
+    shakemap, uncertainty_xml, target, out, soil_values, soil_uncertainty, p_cut, memory=None
 ):
     """pga_median, pga_sigma_ln, p_liquefaction, the p-based liquefiable and the domain flag
     (``sigma_unusable`` where σ is NaN) of a ShakeMap map; ValueError naming the σ's file when
     no cell with usable shaking has a usable σ."""
-    from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
-    from .probabilistic import SoilUncertainty, probability_chain
-
     lon = None if target is None else target.lon
     lat = None if target is None else target.lat
-    shaking = shakemap_shaking(shakemap, uncertainty, lon=lon, lat=lat, memory=memory)
+    shaking = shakemap_shaking(shakemap, uncertainty_xml, lon=lon, lat=lat, memory=memory)
     shape = out["gamma"].shape
     n = int(np.prod(shape))
     flag = out["domain_flag"]
     sigma_ok = np.isfinite(shaking.pga_sigma_ln).reshape(shape)
     shaken = (flag != FLAG["outside_shakemap"]) & (flag != FLAG["shaking_unusable"])
     if not (sigma_ok & shaken).any():
-        if uncertainty is None:
+        if uncertainty_xml is None:
             source = shakemap.name
         else:
-            source = uncertainty.name if isinstance(uncertainty, ShakeMapGrid) else uncertainty
+            xml = uncertainty_xml
+            source = xml.name if isinstance(xml, ShakeMapGrid) else xml
         raise ValueError(
             f"{source}: STDPGA has no usable value (finite, >= 0) at any of the "
             f"{int(shaken.sum())} cells with usable shaking: no probability map from nothing"

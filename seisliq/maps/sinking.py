@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from .. import theory
 from ..constants import G
 from ..events import Event
+from ..groundmotion.duration import gmm_duration
 from ..theory.sinking_time import DEM_RELAXATION, RelaxationLaw
 
 if TYPE_CHECKING:
@@ -122,24 +123,7 @@ def add_sinking_after_duration(
     gamma, freq = _shaking(ds, g)
     shape = ds["gamma_l"].shape
     dims = ds["gamma_l"].dims
-    if duration is None:
-        from ..groundmotion.duration import gmm_duration
-
-        ev = event if event is not None else _event_of(ds)
-        lat2, lon2 = np.meshgrid(ds["lat"].values, ds["lon"].values, indexing="ij")
-        v30 = vs30 if vs30 is not None else (ds["vs30"].values if "vs30" in ds else 760.0)
-        v30 = np.broadcast_to(np.asarray(v30, dtype=np.float64), shape).ravel()
-        med, _, dattrs = gmm_duration(ev, lon2.ravel(), lat2.ravel(), v30, model=duration_model)
-        dur = med.reshape(shape)
-        duration_text = f"D5-95 median of {duration_model} per cell (vs30 as mapped or 760)"
-    else:
-        dur = np.broadcast_to(np.asarray(duration, dtype=np.float64), shape)
-        if np.any(dur < 0):
-            raise ValueError("duration out of domain: allowed >= 0 s")
-        dattrs = {"duration_model": "given"}
-        duration_text = (
-            f"{float(dur.flat[0]):g} s (given)" if np.all(dur == dur.flat[0]) else "given per cell"
-        )
+    dur, dattrs, duration_text = _durations(ds, duration, event, vs30, duration_model, shape)
     h_iso = np.asarray(ds["building_sinking"].values, dtype=np.float64)
     a = ds.attrs
     height = float(a.get("building_height", 21.0))
@@ -203,3 +187,25 @@ def add_sinking_after_duration(
         "it; see building_sinking_after_duration"
     )
     return out
+
+
+def _durations(ds, duration, event, vs30, duration_model: str, shape):
+    """(D5-95 [s] on the map's cells, its attributes, a sentence saying where it comes from):
+    the given ``duration``, or the median of ``duration_model`` for the event per cell."""
+    if duration is None:
+        ev = event if event is not None else _event_of(ds)
+        lat2, lon2 = np.meshgrid(ds["lat"].values, ds["lon"].values, indexing="ij")
+        v30 = vs30 if vs30 is not None else (ds["vs30"].values if "vs30" in ds else 760.0)
+        v30 = np.broadcast_to(np.asarray(v30, dtype=np.float64), shape).ravel()
+        med, _, dattrs = gmm_duration(ev, lon2.ravel(), lat2.ravel(), v30, model=duration_model)
+        dur = med.reshape(shape)
+        duration_text = f"D5-95 median of {duration_model} per cell (vs30 as mapped or 760)"
+    else:
+        dur = np.broadcast_to(np.asarray(duration, dtype=np.float64), shape)
+        if np.any(dur < 0):
+            raise ValueError("duration out of domain: allowed >= 0 s")
+        dattrs = {"duration_model": "given"}
+        duration_text = (
+            f"{float(dur.flat[0]):g} s (given)" if np.all(dur == dur.flat[0]) else "given per cell"
+        )
+    return dur, dattrs, duration_text
