@@ -53,6 +53,14 @@ SECONDS_PER_PAIR = 2.5e-6
 SECONDS_PER_PAIR_POINT = 1.5e-7
 #: Largest magnitude span an MFD of unknown kind is assumed to cover (M 0-10).
 _MAG_SPAN = 10.0
+#: Magnitudes a fault's rupture count is evaluated at (more bins are sampled evenly).
+_MAG_SAMPLES = 1000
+#: Bins counted at most (a bin width of 1e-300 counts as this many: refused all the same).
+_MAX_BINS = 1e15
+
+
+class SpacingError(ValueError):
+    """A discretisation that does not fit a source (named in the message)."""
 
 
 @dataclass(frozen=True)
@@ -151,8 +159,8 @@ class Budget:
         if est.bytes > limit:
             big = est.largest
             advice = {
-                "point sources": "a coarser --area-source-discretization",
-                "fault ruptures": "a coarser --rupture-mesh-spacing",
+                "point sources": "a coarser --area-source-discretization or --width-of-mfd-bin",
+                "fault ruptures": "a coarser --rupture-mesh-spacing or --width-of-mfd-bin",
                 "pairs": "fewer --tile-sites or a coarser --rupture-mesh-spacing",
             }[est.driver]
             where = ""
@@ -244,8 +252,18 @@ def _polygon_km2(lon, lat) -> float:
     return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2.0)
 
 
-def _magnitudes(src, width: float) -> np.ndarray:
-    """Magnitude bins of a source node's MFD."""
+def _magnitudes(src, width: float) -> tuple[np.ndarray, float]:
+    """Magnitude bins of a source node's MFD: at most :data:`_MAG_SAMPLES` of them, evenly
+    spread, and the number of bins each stands for."""
+    mags = _all_magnitudes(src, width)
+    count, n = mags[0], mags[1]
+    if n <= _MAG_SAMPLES:
+        return count + mags[2] * np.arange(n), 1.0
+    return count + mags[2] * np.linspace(0, n - 1, _MAG_SAMPLES), n / _MAG_SAMPLES
+
+
+def _all_magnitudes(src, width: float) -> tuple[float, int, float]:
+    """(first magnitude, number of bins, bin width) of a source node's MFD."""
     for child in src:
         tag = _tag(child)
         if not tag.endswith("MFD"):
@@ -254,20 +272,24 @@ def _magnitudes(src, width: float) -> np.ndarray:
         try:
             if tag == "incrementalMFD":
                 n = _floats(_find(child, "occurRates")).size
-                return float(a["minMag"]) + float(a["binWidth"]) * np.arange(max(n, 1))
+                return float(a["minMag"]), max(n, 1), float(a["binWidth"])
             if tag == "arbitraryMFD":
-                return _floats(_find(child, "magnitudes"))
+                m = np.sort(_floats(_find(child, "magnitudes")))
+                if m.size == 0:
+                    break
+                step = float((m[-1] - m[0]) / (m.size - 1)) if m.size > 1 else 0.0
+                return float(m[0]), int(m.size), step
             lo = float(a["minMag"])
             hi = float(a["maxMag"]) if "maxMag" in a else float(a.get("characteristicMag", lo))
             hi += 0.25 if "characteristicMag" in a else 0.0
             w = float(a.get("binWidth", width))
         except (KeyError, TypeError, ValueError):
             break
-        n = round((hi - lo) / w) if w > 0 and math.isfinite(hi - lo) else 0
-        n = int(min(max(n, 1), _MAG_SPAN / max(w, 1e-3) + 1))
-        return lo + w / 2 + w * np.arange(n)
-    n = int(_MAG_SPAN / max(width, 1e-3))
-    return np.full(n, 6.5)
+        if not (w > 0 and math.isfinite(hi - lo)):
+            break
+        n = min(max((hi - lo) / w, 1.0), _MAG_SPAN / w + 1.0, _MAX_BINS)
+        return lo + w / 2, round(n), w
+    return 6.5, round(min(max(_MAG_SPAN / width, 1.0), _MAX_BINS)), 0.0
 
 
 def _areas(src, mags: np.ndarray) -> np.ndarray:
@@ -288,11 +310,16 @@ def _areas(src, mags: np.ndarray) -> np.ndarray:
     return np.nan_to_num(np.asarray(out, dtype=float), nan=1.0, posinf=1e12)
 
 
+def _count(x: float, most: float = 1e12) -> int:
+    """``x`` rounded to a whole number in 0..``most`` (inf counts as ``most``; NaN as 0)."""
+    return round(min(x, most)) if x > 0 else 0
+
+
 def _fault_ruptures(length, width, s, mags, areas, aspect) -> tuple[int, int, int]:
     """(mesh points, ruptures, Σ rupture mesh points) of floating ruptures on an L × W fault
     meshed at ``s`` km (hazardlib's enumeration: one rupture per position)."""
-    nl = int(min(round(length / s), 1e12)) + 1
-    nw = int(min(round(width / s), 1e12)) + 1
+    nl = _count(length / s) + 1
+    nw = _count(width / s) + 1
     ruptures = points = 0
     for area in areas:
         rl = math.sqrt(area * aspect)
@@ -301,8 +328,8 @@ def _fault_ruptures(length, width, s, mags, areas, aspect) -> tuple[int, int, in
             rw = width
             rl = area / width if width > 0 else length
         rl = min(rl, length)
-        cl = min(nl, round(rl / s) + 1)
-        cw = min(nw, round(rw / s) + 1)
+        cl = min(nl, _count(rl / s) + 1)
+        cw = min(nw, _count(rw / s) + 1)
         pos = (nl - cl + 1) * (nw - cw + 1)
         ruptures += pos
         points += pos * cl * cw
@@ -378,18 +405,29 @@ def _size(src, *, mesh: float, complex_mesh: float, width: float, area: float | 
                 lw = _surface(surf, mesh)
                 if lw is not None:
                     s = complex_mesh if _tag(surf) == "complexFaultGeometry" else mesh
-                    pts += (int(lw[0] / s) + 1) * (int(lw[1] / s) + 1)
+                    pts += (_count(lw[0] / s) + 1) * (_count(lw[1] / s) + 1)
         n = max(len(rups), 1)
         return SourceSize(sid, tag, 0, n, n, pts, pts)
-    mags = _magnitudes(src, width)
-    nmag = max(mags.size, 1)
+    mags, weight = _magnitudes(src, width)
+    nmag = max(round(mags.size * weight), 1)
     planes = max(len(_findall(src, "nodalPlane")), 1)
     hypos = max(len(_findall(src, "hypoDepth")), 1)
     per_point = nmag * planes * hypos
     if tag == "areaSource":
         xy = _floats(_find(src, "posList")).reshape(-1, 2)
         d = area if area is not None else 10.0
-        n = int(min(_polygon_km2(xy[:, 0], xy[:, 1]) / (d * d), 1e15)) + 1
+        km2 = _polygon_km2(xy[:, 0], xy[:, 1])
+        # hazardlib meshes the polygon from its box's north-west corner in steps of d: a step
+        # longer than the box's diagonal puts no point inside (it then refuses the source)
+        diagonal = _line_km(
+            [xy[:, 0].min(), xy[:, 0].max()], [xy[:, 1].max(), xy[:, 1].min()]
+        ) if len(xy) else 0.0  # fmt: skip
+        if d > diagonal:
+            raise SpacingError(
+                f"source {sid!r}: area_source_discretization {d:.3g} km is longer than the "
+                f"area source's extent ({diagonal:.3g} km): no point of the mesh falls in it"
+            )
+        n = _count(km2 / d / d, 1e15) + 1
         return SourceSize(sid, tag, n, n * per_point, per_point)
     if tag == "multiPointSource":
         n = max(_floats(_find(src, "posList")).size // 2, 1)
@@ -408,12 +446,13 @@ def _size(src, *, mesh: float, complex_mesh: float, width: float, area: float | 
         if lw is None:
             continue
         if tag == "characteristicFaultSource":  # one rupture per magnitude: the whole surface
-            pts = (int(lw[0] / s) + 1) * (int(lw[1] / s) + 1)
+            pts = (_count(lw[0] / s) + 1) * (_count(lw[1] / s) + 1)
             mesh_pts += pts
             ruptures, rup_pts = nmag, rup_pts + nmag * pts
             continue
         m, r, p = _fault_ruptures(lw[0], lw[1], s, mags, _areas(src, mags), aspect)
-        mesh_pts, ruptures, rup_pts = mesh_pts + m, ruptures + r, rup_pts + p
+        mesh_pts, ruptures = mesh_pts + m, ruptures + round(r * weight)
+        rup_pts += round(p * weight)
     ruptures = max(ruptures, 1)
     return SourceSize(sid, tag, 0, ruptures, ruptures, mesh_pts, rup_pts)
 
@@ -430,6 +469,7 @@ def nrml_sizes(
     read``'s node), from its geometry and the discretisation (module docstring)."""
     out = []
 
+    @np.errstate(over="ignore", divide="ignore", invalid="ignore")
     def walk(node):
         for child in node:
             if _tag(child).endswith("Source"):

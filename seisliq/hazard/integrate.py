@@ -467,7 +467,11 @@ def split_sources(model: SourceModel):
         for src in srcs:
             src.id = sid
             src.offset = offset
-            for s in split_source(src):
+            try:
+                parts = list(split_source(src))
+            except ValueError as exc:  # e.g. an area no point of its mesh falls in
+                raise ValueError(f"source {src.source_id!r} of {model.name}: {exc}") from None
+            for s in parts:
                 s.id = sid
                 lst.append(s)
             sid += 1

@@ -332,7 +332,7 @@ def read_nrml(
     _check_spacing("area_source_discretization", area_source_discretization, allow_none=True)
     _check_spacing("investigation_time", investigation_time)
     from .._xml import check_xml
-    from .budget import Budget, nrml_sizes
+    from .budget import Budget, SpacingError, nrml_sizes
 
     check_xml(path, f"source model {path}")
     nrml, SourceConverter = _hazardlib_nrml()
@@ -357,6 +357,8 @@ def read_nrml(
             width_of_mfd_bin=width_of_mfd_bin,
             area_source_discretization=area_source_discretization,
         )
+    except SpacingError as exc:
+        raise ValueError(f"source model {path}: {exc}") from None
     except (ValueError, TypeError, IndexError, KeyError) as exc:  # malformed geometry
         _invalid(path, exc)
     estimate = (budget or Budget()).check(sizes, f"source model {path}")

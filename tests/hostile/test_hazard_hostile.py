@@ -173,6 +173,10 @@ def test_job_logic_tree_with_entities_is_refused(tmp_path):
         ("--area-source-discretization", "0.002", "'area'"),
         ("--rupture-mesh-spacing", "0.05", "'cplx'"),
         ("--rupture-mesh-spacing", "0.01", "'cplx'"),
+        ("--rupture-mesh-spacing", "5e-324", "'cplx'"),
+        ("--area-source-discretization", "5e-324", "'area'"),
+        ("--width-of-mfd-bin", "1e-7", "'cplx'"),
+        ("--width-of-mfd-bin", "1e-300", "'cplx'"),
     ],
 )
 def test_fine_discretisation_is_refused_with_the_estimate(tmp_path, capsys, option, spacing,
@@ -185,6 +189,19 @@ def test_fine_discretisation_is_refused_with_the_estimate(tmp_path, capsys, opti
     assert "budget of" in err
     assert f"largest source {source}" in err
     assert option in err
+
+
+@pytest.mark.parametrize(
+    ("spacing", "needle"),
+    [
+        ("1e300", "longer than the area source's extent (111 km)"),
+        ("200", "longer than the area source's extent (111 km)"),
+        ("90", "source 'area' of model.xml: The area_source_discretization is too large"),
+    ],
+)
+def test_coarse_area_discretisation_names_the_source(tmp_path, capsys, spacing, needle):
+    err = _refused(tmp_path, capsys, SMALL, ["--area-source-discretization", spacing])
+    assert needle in err, err
 
 
 def test_memory_budget_option_refuses_a_model_that_fits_the_default(tmp_path, capsys):
@@ -235,6 +252,21 @@ def test_absurd_grids_are_refused(tmp_path, capsys, grid, needle):
 
 
 # ------------------------------------------------------------------------------- options
+NUMERIC = ["--rupture-mesh-spacing", "--width-of-mfd-bin", "--area-source-discretization",
+           "--res", "--water-table-depth", "--layer-depth", "--vs30", "--truncation-level",
+           "--maximum-distance", "-T", "--mu-sigma-ln", "--mu-branches", "--tile-sites",
+           "--memory"]  # fmt: skip
+
+
+@pytest.mark.parametrize("option", NUMERIC)
+@pytest.mark.parametrize("value", ["nan", "inf", "-1", "abc", "1e400", ""])
+def test_numeric_options_refuse_non_numbers(tmp_path, capsys, option, value):
+    rc, _, err = run_cli(["hazard", f"{option}={value}", "-o", str(tmp_path / "hz.nc")], capsys)
+    assert rc == 2
+    assert f"argument {option}" in err, err
+    assert not (tmp_path / "hz.nc").exists()
+
+
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [
