@@ -283,7 +283,16 @@ def findings(mods: dict[str, Module]) -> dict[str, list[str]]:
 
 #: Why a module or function stays over the aims (issue 23 item 2): path or path:function ->
 #: reason. The report lists each with its reason; one not listed here is a finding.
-EXCEPTIONS: dict[str, str] = {}
+EXCEPTIONS: dict[str, str] = {
+    "seisliq/maps/kernel.py:chain_into": (
+        "the fused per-cell kernel of the paper route (eqs 3a, 5-8, §4.4, §7.2 in place on a "
+        "block, in scratch buffers): split into steps, each step would be a pass over the "
+        "block's memory, which is what it exists to avoid; its variables are computed only "
+        "when selected, so the steps share its buffers. Tested cell for cell against theory/"
+        "seismic and bit for bit per selection (tests/test_maps_kernel.py, "
+        "tests/test_maps_variables.py)"
+    ),
+}
 
 _TITLES = {
     "climbs": "Imports that climb to a higher layer",
@@ -340,7 +349,13 @@ def report(mods: dict[str, Module]) -> str:
         lines += ["", f"## {title}: {len(items)}", ""]
         for item in items:
             path = item.split(" ")[0].split(":")[0]
-            reason = EXCEPTIONS.get(item.split(" (")[0]) or EXCEPTIONS.get(path)
+            words = item.split(" ")
+            function = f"{path}:{words[1]}" if len(words) > 1 else path  # path:function keys
+            reason = (
+                EXCEPTIONS.get(item.split(" (")[0])
+                or EXCEPTIONS.get(function)
+                or EXCEPTIONS.get(path)
+            )
             lines.append(f"- {item}" + (f" — kept: {reason}" if reason else ""))
     lines += ["", f"## The {min(25, len(sizes))} longest functions", ""]
     lines += [f"- {name}: {size}" for size, name in sizes[:25]]

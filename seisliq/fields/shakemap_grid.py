@@ -389,7 +389,7 @@ def read_shakemap(
                             are checked against the file (every node without pyarrow; the
                             corner nodes and the first two nodes of two rows with it).
     memory : int, optional  memory budget [bytes] (default
-                            :func:`seisliq.maps.budget.default_budget`): a header whose parse
+                            :func:`seisliq.grids.budget.default_budget`): a header whose parse
                             would need more (:func:`read_bytes_estimate`) is refused before
                             anything of its size is allocated
 
@@ -408,8 +408,31 @@ def read_shakemap(
     start, end = raw.find(b"<grid_data>"), raw.rfind(b"</grid_data>")
     if start < 0 or end < start:
         raise ValueError(f"{path}: no <grid_data> block: not a ShakeMap grid.xml")
+    root, event, spec, columns = _header(path, raw[:start] + raw[end + len(b"</grid_data>") :])
+    all_names, units, wanted = _field_names(path, columns, fields)
+    nlon, nlat, lon_min, lon_max, lat_min, lat_max = _spec_numbers(path, spec)
+    # the grid is regular: LON/LAT come from the specification, checked against the file
+    usecols = [i for i, n in enumerate(all_names) if n in wanted and n not in ("LON", "LAT")]
+    names = [all_names[i] for i in usecols]
+    body = start + len(b"<grid_data>")
+    budget = default_budget() if memory is None else memory
+    _check_size(path, nlon, nlat, len(all_names), len(usecols), end - body, budget)
+    lon = np.linspace(lon_min, lon_max, nlon)
+    lat = np.linspace(lat_min, lat_max, nlat)
     try:
-        root = ET.fromstring(raw[:start] + raw[end + len(b"</grid_data>") :])
+        table = _parse_table(path, raw, (body, end), all_names, usecols, lon, lat)
+    except (ValueError, UnicodeDecodeError) as exc:
+        text = str(exc)
+        raise ValueError(text if text.startswith(str(path)) else f"{path}: {text}") from None
+    out = _fields_in_si(path, names, table, units, lon, lat)
+    return ShakeMapGrid(lon, lat, out, units, event, dict(root.attrib), str(path))
+
+
+def _header(path: Path, text: bytes):
+    """(root, event attributes, grid specification, grid fields: index -> (NAME, units)) of
+    the grid.xml without its grid_data block."""
+    try:
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ValueError(f"{path}: bad XML header: {exc}") from None
     if _local(root.tag) != "shakemap_grid":
@@ -441,6 +464,11 @@ def read_shakemap(
                 ) from None
     if not spec or not columns:
         raise ValueError(f"{path}: missing grid_specification or grid_field elements")
+    return root, event, spec, columns
+
+
+def _field_names(path: Path, columns: dict, fields: tuple[str, ...] | None):
+    """(the file's field names in column order, their units, the names to keep)."""
     all_names = [columns[k][0] for k in sorted(columns)]
     units = {columns[k][0]: columns[k][1] for k in sorted(columns)}
     duplicated = sorted({n for n in all_names if all_names.count(n) > 1})
@@ -453,47 +481,46 @@ def read_shakemap(
     unknown = wanted - set(all_names)
     if unknown:
         raise ValueError(f"{path}: no field(s) {sorted(unknown)}; the file has {all_names}")
-    nlon, nlat, lon_min, lon_max, lat_min, lat_max = _spec_numbers(path, spec)
+    return all_names, units, wanted
+
+
+def _parse_table(path: Path, raw: bytes, block: tuple[int, int], all_names, usecols, lon, lat):
+    """The ``usecols`` of the grid_data ``block`` (start, end) as (fields, nodes), the nodes'
+    coordinates checked against the grid specification (``lon``, ``lat``)."""
+    body, end = block
+    nlon, nlat = lon.size, lat.size
     nodes = nlon * nlat
     ilon, ilat = all_names.index("LON"), all_names.index("LAT")
-    # the grid is regular: LON/LAT come from the specification, checked against the file
-    usecols = [i for i, n in enumerate(all_names) if n in wanted and n not in ("LON", "LAT")]
-    names = [all_names[i] for i in usecols]
-    body = start + len(b"<grid_data>")
-    budget = default_budget() if memory is None else memory
-    _check_size(path, nlon, nlat, len(all_names), len(usecols), end - body, budget)
-    lon = np.linspace(lon_min, lon_max, nlon)
-    lat = np.linspace(lat_min, lat_max, nlat)
-    try:
-        table = _parse_arrow(raw, body, end, len(all_names), usecols) if usecols else None
-        if table is not None and table.shape[1] == nodes:
-            # fast path: the coordinates of the corner nodes and of the first two nodes of the
-            # first two rows (which tell row order from column order), not every node
-            picks = sorted(
-                {0, min(1, nodes - 1), max(nlon - 1, 0), min(nlon, nodes - 1), nodes - 1}
-            )
-            sampled = _sample_rows(raw, body, end, picks, nodes)
-            if any(r is None or len(r) != len(all_names) for r in sampled):
-                raise ValueError(f"{path}: grid_data rows do not hold {len(all_names)} fields")
-            coords = [(k, (r[ilon], r[ilat])) for k, r in zip(picks, sampled, strict=True)]
-            _check_coordinates(path, lon, lat, coords)
-        else:
-            full = _parse_numbers(raw, body, end, len(all_names), [ilon, ilat, *usecols])
-            if full.shape[0] != nodes:
-                raise ValueError(
-                    f"{path}: grid_data has {full.shape[0]} rows, the specification {nlat}x{nlon}"
-                )
-            cube_xy = full[:, :2].reshape(nlat, nlon, 2)[::-1]
-            dlon = (cube_xy[:, :, 0] - lon[None, :] + 180.0) % 360.0 - 180.0
-            if not (
-                np.all(np.abs(dlon) <= _COORD_ATOL)
-                and np.allclose(cube_xy[:, :, 1], lat[:, None], atol=_COORD_ATOL, rtol=0)
-            ):
-                raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
-            table = full[:, 2:].T
-    except (ValueError, UnicodeDecodeError) as exc:
-        text = str(exc)
-        raise ValueError(text if text.startswith(str(path)) else f"{path}: {text}") from None
+    table = _parse_arrow(raw, body, end, len(all_names), usecols) if usecols else None
+    if table is not None and table.shape[1] == nodes:
+        # fast path: the coordinates of the corner nodes and of the first two nodes of the
+        # first two rows (which tell row order from column order), not every node
+        picks = sorted({0, min(1, nodes - 1), max(nlon - 1, 0), min(nlon, nodes - 1), nodes - 1})
+        sampled = _sample_rows(raw, body, end, picks, nodes)
+        if any(r is None or len(r) != len(all_names) for r in sampled):
+            raise ValueError(f"{path}: grid_data rows do not hold {len(all_names)} fields")
+        coords = [(k, (r[ilon], r[ilat])) for k, r in zip(picks, sampled, strict=True)]
+        _check_coordinates(path, lon, lat, coords)
+        return table
+    full = _parse_numbers(raw, body, end, len(all_names), [ilon, ilat, *usecols])
+    if full.shape[0] != nodes:
+        raise ValueError(
+            f"{path}: grid_data has {full.shape[0]} rows, the specification {nlat}x{nlon}"
+        )
+    cube_xy = full[:, :2].reshape(nlat, nlon, 2)[::-1]
+    dlon = (cube_xy[:, :, 0] - lon[None, :] + 180.0) % 360.0 - 180.0
+    if not (
+        np.all(np.abs(dlon) <= _COORD_ATOL)
+        and np.allclose(cube_xy[:, :, 1], lat[:, None], atol=_COORD_ATOL, rtol=0)
+    ):
+        raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
+    return full[:, 2:].T
+
+
+def _fields_in_si(path: Path, names, table, units: dict, lon, lat) -> dict[str, NDArray]:
+    """The kept fields on (lat, lon) in increasing latitude, accelerations as Γ and PGV in
+    m s-1, each checked (:func:`check_values`)."""
+    nlon, nlat = lon.size, lat.size
     out: dict[str, NDArray[np.float64]] = {}
     for name, column in zip(names, table, strict=True):
         values = column.reshape(nlat, nlon)[::-1]  # ShakeMap rows run north to south
@@ -508,4 +535,4 @@ def read_shakemap(
             values = values * _VEL_UNITS[unit]
         out[name] = np.ascontiguousarray(values)
         check_values(path, name, out[name], lon, lat)
-    return ShakeMapGrid(lon, lat, out, units, event, dict(root.attrib), str(path))
+    return out

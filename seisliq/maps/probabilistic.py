@@ -177,46 +177,10 @@ def probability_chain(
     p = np.full(n, np.nan)
     idx = np.flatnonzero(ok & soil_ok)
     if idx.size:
-        Lq = (
-            TruncatedNormal(L[idx], uncertainty.water_table_depth_sd)
-            if uncertainty.water_table_depth_sd > 0
-            else L[idx]
+        at = {"mu": mu[idx], "rho_g": rho_g[idx], "L": L[idx], "H": H[idx], "phi": phi[idx]}
+        p[idx] = _probability_of_cells(
+            gamma[idx], shaking.pga_sigma_ln[idx], at, rho_w, threshold, uncertainty
         )
-        Hq = (
-            TruncatedNormal(H[idx], uncertainty.layer_depth_sd)
-            if uncertainty.layer_depth_sd > 0
-            else H[idx]
-        )
-        mu_i = mu[idx]
-        uniform_mu = bool(np.all(mu_i == mu_i[0]))
-        mu_dist = LogNormal(float(mu_i[0]), uncertainty.mu_sigma_ln) if uniform_mu else None
-        if mu_dist is not None:
-            p[idx] = liquefaction_probability(
-                gamma[idx],
-                shaking.pga_sigma_ln[idx],
-                mu=mu_dist,
-                rho_g=rho_g[idx],
-                water_table_depth=Lq,
-                layer_depth=Hq,
-                rho_w=rho_w,
-                nodes=uncertainty.nodes,
-                threshold=threshold,
-                porosity=phi[idx],
-            )
-        else:  # per-cell μ: ln μ̂ enters the threshold, σ_μ the combined σ
-            s_tot = np.hypot(shaking.pga_sigma_ln[idx], uncertainty.mu_sigma_ln)
-            p[idx] = liquefaction_probability(
-                gamma[idx] / mu_i,
-                s_tot,
-                mu=1.0,
-                rho_g=rho_g[idx],
-                water_table_depth=Lq,
-                layer_depth=Hq,
-                rho_w=rho_w,
-                nodes=uncertainty.nodes,
-                threshold=threshold,
-                porosity=phi[idx],
-            )
     saturated = (L == 0) | (H > L)
     flag = np.select(
         [
@@ -257,6 +221,34 @@ def probability_chain(
         "land": land.astype(np.int8),
         "domain_flag": flag,
     }
+
+
+def _probability_of_cells(
+    gamma, sigma, at: dict, rho_w: float, threshold: str, uncertainty: SoilUncertainty
+) -> NDArray:
+    """P(liquefaction) of the cells where shaking and soil are known: ``gamma`` and its σ_ln,
+    ``at`` their soil (mu, rho_g, L, H, phi), with the uncertainty of μ, L and H."""
+    Lq = (
+        TruncatedNormal(at["L"], uncertainty.water_table_depth_sd)
+        if uncertainty.water_table_depth_sd > 0
+        else at["L"]
+    )
+    Hq = (
+        TruncatedNormal(at["H"], uncertainty.layer_depth_sd)
+        if uncertainty.layer_depth_sd > 0
+        else at["H"]
+    )
+    mu_i = at["mu"]
+    common = dict(
+        rho_g=at["rho_g"], water_table_depth=Lq, layer_depth=Hq, rho_w=rho_w,
+        nodes=uncertainty.nodes, threshold=threshold, porosity=at["phi"],
+    )  # fmt: skip
+    if bool(np.all(mu_i == mu_i[0])):
+        mu_dist = LogNormal(float(mu_i[0]), uncertainty.mu_sigma_ln)
+        return liquefaction_probability(gamma, sigma, mu=mu_dist, **common)
+    # per-cell μ: ln μ̂ enters the threshold, σ_μ the combined σ
+    s_tot = np.hypot(sigma, uncertainty.mu_sigma_ln)
+    return liquefaction_probability(gamma / mu_i, s_tot, mu=1.0, **common)
 
 
 def _soil_on_cells(soil: SoilFields, n: int) -> dict:
