@@ -23,7 +23,6 @@ from urllib.parse import urlparse
 
 import numpy as np
 
-from seisliq import maps
 from seisliq._io import check_output
 from seisliq.events import Event
 
@@ -352,7 +351,11 @@ def request_from_args(args):
         raise ValueError(_option_names(str(exc))) from None
 
 
-def _request(args, shaking: str) -> maps.MapRequest:
+def _request(args, shaking: str):
+    # the library (with xarray and pandas, ~0.6 s) is imported when a map is asked for, so
+    # that `seisliq --help` and the other subcommands stay fast (seisliq/cli/__init__.py)
+    from seisliq import maps
+
     overrides = {
         k: v
         for k, v in (
@@ -404,6 +407,8 @@ def _request(args, shaking: str) -> maps.MapRequest:
 def run(args) -> int:
     """``seisliq map``: the request of the options, its outputs checked before any work,
     :func:`seisliq.maps.build_map`, then the netCDF (and the GeoTIFFs, the PNG)."""
+    from seisliq import maps  # the library: when a map is asked for (see _request)
+
     req = request_from_args(args)
     default_run = req.event is None and req.shakemap is None and req.scenario is None
     output, plot = _checked_outputs(args, req, default_run)
@@ -470,9 +475,11 @@ def _write_extras(args, output: Path, plot: str | None) -> None:
         return
     import xarray as xr  # heavy (~0.5 s): only when a GeoTIFF or a figure is asked for
 
+    from seisliq.maps import write_geotiffs  # the library: when a map is asked for
+
     if args.geotiff is not None:
         with xr.open_dataset(output) as saved:
-            paths = maps.write_geotiffs(saved.load(), args.geotiff)
+            paths = write_geotiffs(saved.load(), args.geotiff)
         print(f"wrote {len(paths)} GeoTIFF(s) to {Path(args.geotiff).resolve()}")
     if plot:
         from seisliq.plot.maps import plot_map, save_figure  # matplotlib: only when plotting

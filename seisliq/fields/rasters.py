@@ -16,6 +16,8 @@ import os
 from pathlib import Path
 
 import numpy as np
+import tifffile
+import xarray as xr
 from numpy.typing import NDArray
 
 from ..grids.geo import Grid, bilinear, check_lon_range
@@ -44,8 +46,6 @@ def read_geotiff(path: str | os.PathLike) -> Field:
 
     Coordinates are the pixel centres [degrees]; values are float64 (nlat, nlon).
     """
-    import tifffile
-
     with tifffile.TiffFile(path) as tif:
         page = tif.pages[0]
         tags = page.tags
@@ -118,7 +118,7 @@ def _decode_with_rasterio(path, exc: Exception) -> NDArray[np.float64]:
     """Pixels of a GeoTIFF whose compression (e.g. LZW) tifffile decodes only with the
     ``imagecodecs`` package: read them with rasterio when it is installed."""
     try:
-        import rasterio
+        import rasterio  # optional: only for compressions tifffile cannot decode
     except ImportError:
         raise ValueError(
             f"{path}: {exc}; install imagecodecs (or rasterio) to read this GeoTIFF"
@@ -147,8 +147,6 @@ def read_field(path: str | os.PathLike, variable: str | None = None) -> Field:
         raise ValueError(f"raster not found: {path}")
     if path.suffix.lower() in (".tif", ".tiff"):
         return read_geotiff(path)
-    import xarray as xr
-
     with xr.open_dataset(path) as ds:
         lon_name, lat_name = _coord(ds, _LON_NAMES), _coord(ds, _LAT_NAMES)
         if variable is None:
@@ -177,8 +175,6 @@ def read_field(path: str | os.PathLike, variable: str | None = None) -> Field:
 
 def grid_from_file(path: str | os.PathLike) -> Grid:
     """The lon/lat grid of a template netCDF (its coordinates, sorted)."""
-    import xarray as xr
-
     with xr.open_dataset(path) as ds:
         lon = np.sort(np.asarray(ds[_coord(ds, _LON_NAMES)].values, dtype=np.float64))
         lat = np.sort(np.asarray(ds[_coord(ds, _LAT_NAMES)].values, dtype=np.float64))
@@ -245,8 +241,6 @@ def field_on_grid(
 def soil_from_netcdf(path: str | os.PathLike, base: SoilFields, grid: Grid) -> SoilFields:
     """``base`` with the per-cell soil fields found in a netCDF file (variables named as in
     :data:`~seisliq.maps.soil.SOIL_FIELDS`), regridded onto ``grid``."""
-    import xarray as xr
-
     with xr.open_dataset(path) as ds:
         present = [n for n in SOIL_FIELDS if n in ds.data_vars]
     if not present:

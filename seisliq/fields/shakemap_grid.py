@@ -16,13 +16,22 @@ from __future__ import annotations
 
 import io
 import itertools
+import mmap
 import os
 import xml.etree.ElementTree as ET
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from numpy.typing import NDArray
+
+try:  # the fast parse; without it, pandas' (the same values, slower)
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+except ImportError:  # pragma: no cover - pyarrow is a dependency
+    pa = pacsv = None
 
 from .._xml import check_xml
 from ..events import Event
@@ -134,8 +143,6 @@ MAX_PARSE_THREADS = 4
 
 
 def _read_table(body: bytes, sep: str):
-    import pandas as pd
-
     # na_filter off: ShakeMap writes no missing values, and the NaN scan costs ~15 %;
     # low_memory off: one pass over the piece, no per-chunk concatenation (~20 %)
     frame = pd.read_csv(
@@ -167,8 +174,6 @@ def _parse_numbers(raw: bytes, start: int, end: int, ncols: int, usecols: list[i
     parses that (in parallel pieces for large grids; it releases the GIL). Any other layout
     (runs of blanks, tabs, several nodes per line) falls back to a whitespace-agnostic parse.
     """
-    import pandas as pd
-
     k = min(MAX_PARSE_THREADS, os.cpu_count() or 1, max(1, (end - start) // PARALLEL_BYTES))
 
     def attempt(parse):
@@ -180,8 +185,6 @@ def _parse_numbers(raw: bytes, start: int, end: int, ncols: int, usecols: list[i
     def single_spaces():
         parts = _pieces(raw, start, end, k)
         if len(parts) > 1:
-            from concurrent.futures import ThreadPoolExecutor
-
             with ThreadPoolExecutor(len(parts)) as pool:
                 chunks = list(pool.map(lambda b: _read_table(b, " "), parts))
         else:
@@ -213,10 +216,7 @@ def _parse_arrow(raw: bytes, start: int, end: int, ncols: int, usecols: list[int
     reader (multithreaded; only the wanted columns are converted), or None when pyarrow is
     absent or the block is not one node of ``ncols`` single-space-separated fields per line
     (the caller then falls back to :func:`_parse_numbers`). The values equal pandas' parse."""
-    try:
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
-    except ImportError:
+    if pa is None:
         return None
     names = [f"f{i}" for i in range(ncols)]
     wanted = [names[i] for i in usecols]
@@ -241,8 +241,6 @@ def _parse_arrow(raw: bytes, start: int, end: int, ncols: int, usecols: list[int
 
 def _map_file(path: Path):
     """The file's bytes, memory-mapped read-only (no copy of a large grid; slices are bytes)."""
-    import mmap
-
     with open(path, "rb") as fh:
         if os.fstat(fh.fileno()).st_size == 0:
             return b""

@@ -13,18 +13,18 @@ import datetime as _dt
 import os
 import sys
 from collections.abc import Mapping
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import netCDF4
 import numpy as np
+import xarray as xr
 
 from .. import __version__
 from .._io import atomic_write
 from ..geo import EARTH_RADIUS_KM
 from .geo import Grid
-
-if TYPE_CHECKING:
-    import xarray as xr
 
 __all__ = [
     "DOMAIN_FLAGS",
@@ -191,8 +191,6 @@ def base_dataset(
     """A CF dataset on ``grid``: lat/lon with bounds, the ``crs`` grid mapping, globals, and
     the (lat, lon) ``variables`` (name -> (data, extra attributes), as :func:`add_variable`),
     built in one constructor call (one alignment)."""
-    import xarray as xr
-
     ds = xr.Dataset(
         data_vars={
             "lat_bnds": (("lat", "nv"), grid.lat_bounds),
@@ -370,8 +368,6 @@ def _write_streamed(ds, streamed, encoding, tmp, window, client) -> None:
 
 def _stream(ds, names: list[str], encoding: dict, tmp: str, window: int, client) -> None:
     """Define ``names`` in the netCDF file ``tmp`` and fill them chunk by chunk."""
-    import netCDF4
-
     arrays = [ds[v].data for v in names]
     chunks = arrays[0].chunks
     if any(a.chunks != chunks for a in arrays):
@@ -423,9 +419,7 @@ def _stream(ds, names: list[str], encoding: dict, tmp: str, window: int, client)
 
 def _stream_threads(blocks, sources, window: int, put) -> None:
     """Compute blocks in a thread pool, ``window`` in flight; write each as it completes."""
-    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-
-    import dask
+    import dask  # optional heavy dependency: only for a dask-backed map
 
     def compute(block):
         return block, dask.compute(*sources[block], scheduler="synchronous")

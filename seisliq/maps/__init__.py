@@ -11,8 +11,11 @@
   (the three shaking routes, the grid, the rasters, the memory budget, the sinking step):
   ``build_map(request)`` gives the Dataset the command writes.
 
-xarray, dask, pandas and tifffile are imported inside the functions that need them; the NumPy
-cores are in :mod:`seisliq.maps.scenario` and :mod:`seisliq.maps.shakemap`.
+dask (chunked maps) and matplotlib (figures, :mod:`seisliq.plot.maps`) are imported inside the
+functions that need them; xarray, pandas and the file libraries at the top of the modules that
+use them (issue 23: the imports show the dependencies). The NumPy cores are in
+:mod:`seisliq.maps.scenario_blocks` and :mod:`seisliq.maps.shakemap`; the grids and fields the
+maps share with the hazard in :mod:`seisliq.grids` and :mod:`seisliq.fields`.
 """
 
 from ..events import Event

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import tifffile
 
 from .._io import atomic_write
 
@@ -41,8 +42,6 @@ def write_geotiffs(ds: xr.Dataset, folder: str | os.PathLike) -> list[Path]:
     The folder is created when missing; an existing file of the same name is replaced
     atomically (the map's netCDF beside it is not touched).
     """
-    import tifffile
-
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"--geotiff {folder}: exists and is not a folder")

@@ -4,16 +4,13 @@ and the agreement of a liquefiable footprint with another hazard map."""
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING
 
 import numpy as np
+import xarray as xr
 
 from ..events import Event
 from ..geo import EARTH_RADIUS_KM
 from ..grids.geo import Grid
-
-if TYPE_CHECKING:
-    import xarray as xr
 
 __all__ = ["auto_bbox", "compare_footprints", "summarize"]
 
