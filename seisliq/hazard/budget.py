@@ -106,7 +106,7 @@ class Budget:
 
     Attributes
     ----------
-    memory : int or None   [bytes]; None: :func:`seisliq.maps.budget.default_budget`
+    memory : int or None   [bytes]; None: :func:`seisliq.grids.budget.default_budget`
     sites : int            sites of the run
     tile_sites : int       sites per tile (the sites one source meets at once)
     block : int            pairs per ground-motion call
@@ -118,7 +118,7 @@ class Budget:
     block: int = 1 << 17
 
     def limit(self) -> int:
-        from ..maps.budget import default_budget
+        from ..grids.budget import default_budget
 
         return int(self.memory) if self.memory is not None else default_budget()
 
@@ -152,7 +152,7 @@ class Budget:
 
     def check(self, sizes: list[SourceSize], what: str) -> Estimate:
         """The estimate, or ValueError naming ``what``, the estimate and what to change."""
-        from ..maps.budget import format_bytes
+        from ..grids.budget import format_bytes
 
         est = self.estimate(sizes)
         limit = self.limit()

@@ -68,7 +68,7 @@ class HazardRequest:
                                   largest rate, every site (lists up to 1000 sites), indices
     tile_sites : int              sites per tile
     memory : int or None          memory budget [bytes] (default: half the RAM, at most 4 GiB,
-                                  :func:`seisliq.maps.budget.default_budget`): site lists,
+                                  :func:`seisliq.grids.budget.default_budget`): site lists,
                                   grids and NRML models estimated past it are refused before
                                   they are built (:mod:`seisliq.hazard.budget`)
     """
@@ -149,7 +149,7 @@ def build_sites(req: HazardRequest) -> Sites:
             raise ValueError("give a site list or --bbox/--res, not both")
         sites = Sites.from_csv(req.sites, soil=req.soil, memory=req.memory)
         return sites
-    from ..maps.budget import default_budget, format_bytes
+    from ..grids.budget import default_budget, format_bytes
     from ..maps.geo import Grid
     from .budget import BASE_BYTES, SITE_BYTES
 

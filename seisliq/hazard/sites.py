@@ -245,9 +245,9 @@ class Sites:
     ) -> Sites:
         """Sites of a CSV file (module docstring); ``soil`` names a preset whose μ, ρ_g and H
         fill the columns the file lacks (never blank cells). A file too large to read within
-        ``memory`` [bytes] (default: :func:`seisliq.maps.budget.default_budget`) is refused
+        ``memory`` [bytes] (default: :func:`seisliq.grids.budget.default_budget`) is refused
         before it is read; so is a repeated column."""
-        from ..maps.budget import default_budget, format_bytes
+        from ..grids.budget import default_budget, format_bytes
         from ..maps.probabilistic import DEFAULT_VS30
         from .budget import BASE_BYTES, CSV_BYTES_PER_BYTE
 
