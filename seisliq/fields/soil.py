@@ -29,7 +29,7 @@ from ..constants import MIN_DENSITY, RHO_W
 from ..materials import Soil, get_soil
 from ..theory import THRESHOLDS
 
-__all__ = ["DEFAULT_LAYER_DEPTH", "SOIL_FIELDS", "SoilFields"]
+__all__ = ["DEFAULT_LAYER_DEPTH", "DEFAULT_VS30", "SOIL_FIELDS", "SoilFields"]
 
 #: Depth of the bottom of the susceptible layer H [m] used when none is given. The paper
 #: (section 4.4) cites liquefied layers "up to 20m during 2008 Wenchuan" and "12-16m for 2011
@@ -37,6 +37,12 @@ __all__ = ["DEFAULT_LAYER_DEPTH", "SOIL_FIELDS", "SoilFields"]
 #: 1.4-11.8 m (median 4.1 m), so a susceptible layer reaching 10 m holds nearly all of them.
 #: With the water table at the surface (the presets) Γ_L does not depend on H at all.
 DEFAULT_LAYER_DEPTH = 10.0
+
+#: Vs30 where no raster is given [m s-1]: the geometric middle of NEHRP site class D
+#: (180-360 m s-1, stiff soil), the class of the saturated alluvium this mechanism concerns.
+#: A constant is a placeholder for a real site model: give a Vs30 raster (e.g. the USGS global
+#: Vs30 map) for a real map.
+DEFAULT_VS30 = 255.0
 
 #: Names of the per-cell soil fields, as variables in netCDF soil files and in the map.
 SOIL_FIELDS = ("mu", "rho_g", "porosity", "water_table_depth", "layer_depth")

@@ -35,7 +35,7 @@ from ..constants import G
 from ..events import Event
 from ..fields.land import land_mask as compute_land
 from ..fields.land import land_source
-from ..fields.soil import SOIL_FIELDS, SoilFields, field_attrs
+from ..fields.soil import DEFAULT_VS30, SOIL_FIELDS, SoilFields, field_attrs
 from ..geo import epicentral_km
 from ..grids.cf import FLAG, LIQUEFIABLE_FILL, base_dataset
 from ..grids.geo import Grid
@@ -63,11 +63,6 @@ __all__ = [
     "probability_chain",
 ]
 
-#: Vs30 where no raster is given [m s-1]: the geometric middle of NEHRP site class D
-#: (180-360 m s-1, stiff soil), the class of the saturated alluvium this mechanism concerns.
-#: A constant is a placeholder for a real site model: give a Vs30 raster (e.g. the USGS global
-#: Vs30 map) for a real map.
-DEFAULT_VS30 = 255.0
 #: ``liquefiable`` is p_liquefaction >= this [-]: the median shaking over the median threshold.
 DEFAULT_P_CUT = 0.5
 
