@@ -159,28 +159,7 @@ def add_sinking_after_duration(
     out["building_sinking_after_duration"] = (
         dims,
         h,
-        {
-            "units": "m",
-            "long_name": (
-                "sinking of the reference building after the shaking's significant duration "
-                "(relaxation toward the isostatic sinking)"
-            ),
-            "duration_assumed": duration_text,
-            "building_width": width,
-            "grain_diameter": grain_diameter,
-            "isostatic_bound": "building_sinking",
-            "sinking_threshold": (
-                "gamma_l of the layer; mu (the dry crust must slide) where the foundation "
-                "depth is above the water table"
-            ),
-            "comment": (
-                "h = reach * h_ISO (1 - exp(-D5-95/tau)); tau extrapolated from DEM runs of "
-                f"D/d = 2-5 to D/d = {width / grain_diameter:.3g}, far outside the fit; against "
-                "documented building settlements (0.4-1 m) it gives ~1e-8 m: not a prediction "
-                "at building scale (docs/sinking.md, 'Against observations')"
-            ),
-            **law.attrs(),
-        },
+        _after_duration_attrs(duration_text, width, grain_diameter, law),
     )
     out["building_sinking"].attrs["comment"] = (
         "isostatic end state (sec. 7.2), an upper bound: real shaking is too short to reach "
@@ -209,3 +188,29 @@ def _durations(ds, duration, event, vs30, duration_model: str, shape):
             f"{float(dur.flat[0]):g} s (given)" if np.all(dur == dur.flat[0]) else "given per cell"
         )
     return dur, dattrs, duration_text
+
+
+def _after_duration_attrs(duration_text: str, width: float, grain_diameter: float, law) -> dict:
+    """The attributes of ``building_sinking_after_duration``: units, assumptions, the law."""
+    return {
+        "units": "m",
+        "long_name": (
+            "sinking of the reference building after the shaking's significant duration "
+            "(relaxation toward the isostatic sinking)"
+        ),
+        "duration_assumed": duration_text,
+        "building_width": width,
+        "grain_diameter": grain_diameter,
+        "isostatic_bound": "building_sinking",
+        "sinking_threshold": (
+            "gamma_l of the layer; mu (the dry crust must slide) where the foundation "
+            "depth is above the water table"
+        ),
+        "comment": (
+            "h = reach * h_ISO (1 - exp(-D5-95/tau)); tau extrapolated from DEM runs of "
+            f"D/d = 2-5 to D/d = {width / grain_diameter:.3g}, far outside the fit; against "
+            "documented building settlements (0.4-1 m) it gives ~1e-8 m: not a prediction "
+            "at building scale (docs/sinking.md, 'Against observations')"
+        ),
+        **law.attrs(),
+    }

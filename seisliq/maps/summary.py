@@ -44,8 +44,6 @@ def summarize(path: str | os.PathLike) -> str:
     The file is read a band of :data:`SUMMARY_ROWS` rows at a time, so a map larger than
     memory is summarized in bounded memory.
     """
-    import xarray as xr
-
     with xr.open_dataset(path) as ds:
         grid = Grid(ds["lon"].values, ds["lat"].values)
         title = ds.attrs.get("title", "")
