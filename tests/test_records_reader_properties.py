@@ -21,7 +21,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, reject, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from records_templates import (
     CWB_STATION_KEYS,
@@ -229,60 +229,17 @@ def _mutate(data: bytes, kind: str, params) -> bytes:
     return data[:k] + byte + data[k + 1 :]
 
 
-#: Bugs the properties found in readers owned elsewhere (issue 26), each pinned by a strict
-#: xfail in test_known_reader_bugs; the mutation property passes over exactly these outcomes
-#: (an exception of the listed type raised inside that reader's module, or a cut that changed
-#: only the last sample of each trace) and checks everything else.
-KNOWN_CRASHES = {
-    "ESM": (ValueError,),  # float() of PGA_CM/S^2; UTCDateTime of an impossible date
-    "CWB": (ValueError, TypeError),  # RecordLength(sec) not a number; impossible StartTime
-    "UNAM": (ValueError,),  # float()/int() of the per-channel header lists
-}
-KNOWN_LAST_SAMPLE_CUT = {"ESM", "CWB"}
-
-
-def _known_crash(fmt: str, exc: BaseException) -> bool:
-    if not isinstance(exc, KNOWN_CRASHES.get(fmt, ())) or isinstance(exc, FormatError):
-        return False
-    module = f"readers/{fmt.lower()}.py"
-    return any(module in frame.filename.replace("\\", "/") for frame in _frames(exc))
-
-
-def _frames(exc: BaseException):
-    import traceback
-
-    return traceback.extract_tb(exc.__traceback__)
-
-
-def _only_last_sample_differs(fmt: str, stream, reference) -> bool:
-    if fmt not in KNOWN_LAST_SAMPLE_CUT or len(stream) != len(reference):
-        return False
-    return all(
-        tr.stats.npts == ref.stats.npts
-        and np.array_equal(tr.data[:-1], ref.data[:-1])
-        and tr.data[-1] != ref.data[-1]
-        for tr, ref in zip(stream, reference, strict=True)
-    )
-
-
 @pytest.mark.parametrize("fmt", FORMATS)
 @PROPERTY
 @given(mutation=_mutation())
 def test_mutated_file_gives_a_record_or_one_reason(templates, workdir, fmt, mutation):
     data = _template(templates, fmt)
     kind, params = mutation
-    try:
-        stream, _ = _outcome(workdir, fmt, _mutate(data, kind, params))
-    except Exception as exc:
-        if _known_crash(fmt, exc):
-            reject()  # pinned by test_known_reader_bugs
-        raise
+    stream, _ = _outcome(workdir, fmt, _mutate(data, kind, params))
     if stream is None or kind == "byte" or _cut_noted(stream):
         return
     # a cut or blank lines read without a "file cut short" note: nothing may be lost
     reference = _read(workdir, fmt, data)
-    if kind == "cut" and _only_last_sample_differs(fmt, stream, reference):
-        reject()  # pinned by test_known_reader_bugs
     assert _summary(stream) == _summary(reference), (fmt, kind, params)
 
 
@@ -305,73 +262,39 @@ def _cut_last_number(keep: int):
     return change
 
 
-#: (format, damage, bug) -- each should give one FormatError or a flagged record
-KNOWN_BUGS = [
-    (
-        "ESM",
-        _replace(b"PGA_CM/S^2: 10.3", b"PGA_CM/S^2: 10.3\xc5"),
-        "esm.read: a PGA_CM/S^2 that is not a number raises float()'s bare ValueError "
-        '("could not convert string to float"), not a FormatError naming the key',
-    ),
+#: (format, damage, the words of its one-line reason) -- bugs the properties found (issue 26):
+#: each once raised a bare ValueError/TypeError or read a cut last sample without a note
+DAMAGES = [
+    ("ESM", _replace(b"PGA_CM/S^2: 10.3", b"PGA_CM/S^2: 10.3\xc5"), "PGA_CM/S^2"),
     (
         "ESM",
         _replace(b"20190728_160919.870", b"20190728_330919.870"),
-        "esm.read: an impossible DATE_TIME_FIRST_SAMPLE (hour 33) raises UTCDateTime's "
-        "ValueError ('hour must be in 0..23'), not a FormatError naming the key",
+        "DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS '20190728_330919.870' is not a time",
     ),
-    (
-        "ESM",
-        _cut_last_number(4),
-        "esm.read: a file cut inside its last sample ('-0.048070' cut to '-0.0') is read "
-        "with NDATA samples, the last one wrong, and no 'file cut short' note",
-    ),
-    (
-        "CWB",
-        _replace(b"#RecordLength(sec): 0.82", b"#RecordLength(sec): 0.8B2"),
-        "cwb.read: a #RecordLength(sec) that is not a number raises TypeError "
-        "(None * rate in stats.seisliq.stated_npts), not a FormatError",
-    ),
+    ("ESM", _cut_last_number(4), "ESM samples: the last value '-0.0' has 1 decimals"),
+    ("CWB", _replace(b"#RecordLength(sec): 0.82", b"#RecordLength(sec): 0.8B2"), "RecordLength"),
     (
         "CWB",
         _replace(b"2018/02/06-23:50:29", b"2018/17/06-23:50:29"),
-        "cwb.read: an impossible #StartTime(GMT+08) (month 17) raises UTCDateTime's "
-        "ValueError ('month must be in 1..12'), not a FormatError",
+        "#StartTime(GMT+08) '2018/17/06-23:50:29.000' is not a time",
     ),
-    (
-        "CWB",
-        _cut_last_number(4),
-        "cwb.read: a file cut inside its last number is read whole (the row still has four "
-        "values, RecordLength is met), the last E sample wrong, no 'file cut short' note",
-    ),
-    (
-        "UNAM",
-        _replace(b": /250/250/250", b": /2*0/250/250"),
-        "unam.read: a per-channel header list that is not numbers (VEL. DE MUESTREO '2*0') "
-        "raises float()'s bare ValueError, not a FormatError naming the line",
-    ),
+    ("CWB", _cut_last_number(4), "the file ends inside a number (cut short)"),
+    ("UNAM", _replace(b": /250/250/250", b": /2*0/250/250"), "VEL. DE MUESTREO, C1-C6': '2*0'"),
     (
         "UNAM",
         _replace(b"/17500/17500/17500", b"/17500/17500/175x0"),
-        "unam.read: NUM. TOTAL DE MUESTRAS that is not an integer ('175x0') raises int()'s "
-        "bare ValueError, not a FormatError naming the line",
+        "NUM. TOTAL DE MUESTRAS, C1-C6': '175x0' is not an integer",
     ),
 ]
 
 
 @pytest.mark.parametrize(
-    ("fmt", "damage"),
-    [
-        pytest.param(fmt, damage, marks=pytest.mark.xfail(strict=True, reason=bug))
-        for fmt, damage, bug in KNOWN_BUGS
-    ],
-    ids=[f"{fmt}-{k}" for k, (fmt, _, _) in enumerate(KNOWN_BUGS)],
+    ("fmt", "damage", "reason"), DAMAGES, ids=[f"{f}-{k}" for k, (f, _, _) in enumerate(DAMAGES)]
 )
-def test_known_reader_bugs(templates, workdir, fmt, damage):
-    data = damage(_template(templates, fmt))
-    stream, _ = _outcome(workdir, fmt, data)
-    if stream is not None:
-        intact = _read(workdir, fmt, _template(templates, fmt))
-        assert _cut_noted(stream) or _summary(stream) == _summary(intact)
+def test_damaged_field_gives_one_reason_naming_it(templates, workdir, fmt, damage, reason):
+    stream, message = _outcome(workdir, fmt, damage(_template(templates, fmt)))
+    assert stream is None
+    assert reason in message, message
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

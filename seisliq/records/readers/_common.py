@@ -36,6 +36,7 @@ __all__ = [
     "FormatError",
     "NotATimeSeries",
     "channel_code",
+    "check_last_number",
     "check_sampling_rate",
     "dms",
     "fixed_width",
@@ -142,6 +143,41 @@ def fixed_width(lines: Sequence[str], count: int, width: int, per_line: int, wha
             f"{what}: field {k + 1} of {count} is {bad.decode('latin-1').strip()!r}, not a number"
         ) from None
     return values, n_lines
+
+
+#: Numbers before the last one that :func:`check_last_number` compares it with [-].
+LAST_NUMBER_PEERS = 50
+
+_WRITTEN = re.compile(r"^[-+]?(\d*)\.(\d*)([eEdD][-+]?\d+)?$")
+
+
+def _shape(token: str) -> tuple[int, bool] | None:
+    """(digits after the point, has an exponent) of a number as written; None without a point."""
+    m = _WRITTEN.match(token)
+    return None if m is None else (len(m.group(2)), m.group(3) is not None)
+
+
+def check_last_number(last: str, peers: Sequence[str], what: str) -> None:
+    """Refuse a file cut inside its last number (FormatError naming ``what``).
+
+    A writer of fixed-point or E columns writes every value of a column with the same number
+    of decimals; when the up to :data:`LAST_NUMBER_PEERS` values before the last one (``peers``,
+    the same column) all share one shape and the last one has another (``-0.048070`` cut to
+    ``-0.0``), the file ends inside a number. Integer columns and columns of mixed shapes
+    cannot tell: nothing is refused.
+    """
+    peers = list(peers)[-LAST_NUMBER_PEERS:]
+    shapes = {_shape(t) for t in peers}
+    if len(shapes) != 1 or None in shapes:
+        return
+    (expected,) = shapes
+    got = _shape(last)
+    if got != expected:
+        decimals = "no decimal point" if got is None else f"{got[0]} decimals"
+        raise FormatError(
+            f"{what}: the last value {last!r} has {decimals}, the {len(peers)} before it "
+            f"{expected[0]}: the file ends inside a number (cut short)"
+        )
 
 
 def _is_number(field: bytes) -> bool:

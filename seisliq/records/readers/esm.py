@@ -24,8 +24,10 @@ import numpy as np
 
 from ._common import (
     ACCELERATION_UNITS,
+    LAST_NUMBER_PEERS,
     FormatError,
     NotATimeSeries,
+    check_last_number,
     event_dict,
     half_unit,
     make_trace,
@@ -37,7 +39,7 @@ if TYPE_CHECKING:
 
 NAME = "ESM"
 AGENCY = "Engineering Strong Motion database (INGV/ORFEUS)"
-_KEY = re.compile(r"^([A-Z0-9_/^.\-]+):\s?(.*)$")
+_KEY = re.compile(r"^\s*([A-Za-z0-9_/^.\-]+)\s*:\s*(.*?)\s*$")
 _REQUIRED = (
     "NETWORK",
     "STATION_CODE",
@@ -70,37 +72,15 @@ def _number(header: dict, key: str, required: bool = False) -> float:
 
 def read(path: str | Path) -> Stream:
     """Stream of one ESM component in m s-2 (module docstring)."""
-    from obspy import Stream, UTCDateTime
+    from obspy import Stream
 
     lines = read_lines(path, NAME)
-    k = next((i for i, line in enumerate(lines) if _KEY.match(line) is None), len(lines))
-    header = {m.group(1): m.group(2) for m in map(_KEY.match, lines[:k])}
-    missing = [key for key in _REQUIRED if key not in header]
-    if missing:
-        raise FormatError(f"ESM header lacks {', '.join(missing)} (cut short or not ESM)")
-    kind = header.get("DATA_TYPE", "ACCELERATION").strip().upper()
-    if kind != "ACCELERATION":
-        raise NotATimeSeries(f"ESM file of {kind.lower()}, not acceleration")
-    units = header["UNITS"].strip().lower().replace("^", "").replace(" ", "")
-    if units not in ("cm/s2", "m/s2"):
-        raise FormatError(f"ESM UNITS {header['UNITS']!r} is not an acceleration unit")
-    factor = ACCELERATION_UNITS[units]
+    header, k = _header(lines)
+    units, factor = _units(header)
     npts = int(_number(header, "NDATA", True))
     delta = _number(header, "SAMPLING_INTERVAL_S", True)
-    body = lines[k:]
-    try:
-        values = np.array(" ".join(body).split(), dtype=np.float64)
-    except ValueError as exc:
-        raise FormatError(f"ESM samples: {exc}") from None
-    if values.size != npts:
-        raise FormatError(f"ESM file holds {values.size} samples, NDATA says {npts} (cut short?)")
-    if not np.all(np.isfinite(values)):
-        raise FormatError("ESM samples: non-finite values")
-    stamp = header["DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS"].strip()
-    m = re.fullmatch(r"(\d{4})(\d{2})(\d{2})_(\d{2})(\d{2})(\d{2}(?:\.\d*)?)", stamp)
-    if m is None:
-        raise FormatError(f"ESM first-sample time {stamp!r} is not YYYYMMDD_HHMMSS")
-    start = UTCDateTime(*(int(x) for x in m.groups()[:5])) + float(m.group(6))
+    values = _samples(lines[k:], npts)
+    start = _time(header, "DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS")
     lat = _number(header, "STATION_LATITUDE_DEGREE")
     lon = _number(header, "STATION_LONGITUDE_DEGREE")
     coords = (lat, lon, _number(header, "STATION_ELEVATION_M")) if math.isfinite(lat) else None
@@ -111,20 +91,7 @@ def read(path: str | Path) -> Stream:
         "REMOVED" in header.get("BASELINE_CORRECTION", "").upper()
     )
     pga_text = header.get("PGA_CM/S^2", "").strip()
-    ev_date = header.get("EVENT_DATE_YYYYMMDD", "").strip()
-    ev_time = header.get("EVENT_TIME_HHMMSS", "").strip()
-    origin = None
-    if re.fullmatch(r"\d{8}", ev_date) and re.fullmatch(r"\d{6}", ev_time):
-        origin = UTCDateTime(f"{ev_date}T{ev_time}")
-    mw, ml = _number(header, "MAGNITUDE_W"), _number(header, "MAGNITUDE_L")
-    event = event_dict(
-        time=origin,
-        latitude=_number(header, "EVENT_LATITUDE_DEGREE"),
-        longitude=_number(header, "EVENT_LONGITUDE_DEGREE"),
-        depth_km=_number(header, "EVENT_DEPTH_KM"),
-        magnitude=mw if math.isfinite(mw) else ml if math.isfinite(ml) else None,
-        magnitude_type="Mw" if math.isfinite(mw) else "ML" if math.isfinite(ml) else None,
-    )
+    pga = _number(header, "PGA_CM/S^2")  # FormatError naming the key when not a number
     return Stream(
         [
             make_trace(
@@ -139,15 +106,88 @@ def read(path: str | Path) -> Stream:
                 agency=AGENCY,
                 processing="corrected" if filtered else "uncorrected",
                 scale=f"{units} x {factor:g}",
-                header_peak=abs(float(pga_text)) * factor if pga_text else None,
+                header_peak=abs(pga) * factor if pga_text else None,
                 header_peak_atol=half_unit(pga_text) * factor if pga_text else 0.0,
                 header_peak_source="PGA_CM/S^2",
                 coordinates=coords,
-                header_event=event,
+                header_event=_event(header),
                 start_time_known=True,
                 start_time_source="DATE_TIME_FIRST_SAMPLE_YYYYMMDD_HHMMSS",
                 notes=[],
                 extra={"stated_npts": npts},
             )
         ]
+    )
+
+
+def _header(lines: list[str]) -> tuple[dict[str, str], int]:
+    """The ``KEY: value`` lines (keys upper case) and the index of the first sample line."""
+    k = next((i for i, line in enumerate(lines) if _KEY.match(line) is None), len(lines))
+    header = {m.group(1).upper(): m.group(2) for m in map(_KEY.match, lines[:k])}
+    missing = [key for key in _REQUIRED if key not in header]
+    if missing:
+        raise FormatError(f"ESM header lacks {', '.join(missing)} (cut short or not ESM)")
+    kind = header.get("DATA_TYPE", "ACCELERATION").strip().upper()
+    if kind != "ACCELERATION":
+        raise NotATimeSeries(f"ESM file of {kind.lower()}, not acceleration")
+    return header, k
+
+
+def _units(header: dict[str, str]) -> tuple[str, float]:
+    units = header["UNITS"].strip().lower().replace("^", "").replace(" ", "")
+    units = {"cm/s/s": "cm/s2", "m/s/s": "m/s2", "cm/sec2": "cm/s2"}.get(units, units)
+    if units not in ("cm/s2", "m/s2", "gal"):
+        raise FormatError(f"ESM UNITS {header['UNITS']!r} is not an acceleration unit")
+    return units, ACCELERATION_UNITS[units]
+
+
+def _samples(body: list[str], npts: int) -> np.ndarray:
+    """The ``npts`` samples (one or more a line); a file cut inside its last one is refused."""
+    tokens = " ".join(body).split()
+    try:
+        values = np.array(tokens, dtype=np.float64)
+    except ValueError as exc:
+        raise FormatError(f"ESM samples: {exc}") from None
+    if values.size != npts:
+        raise FormatError(f"ESM file holds {values.size} samples, NDATA says {npts} (cut short?)")
+    if not np.all(np.isfinite(values)):
+        raise FormatError("ESM samples: non-finite values")
+    check_last_number(tokens[-1], tokens[-1 - LAST_NUMBER_PEERS : -1], "ESM samples")
+    return values
+
+
+def _time(header: dict[str, str], key: str):
+    """UTCDateTime of a ``YYYYMMDD_HHMMSS[.s]`` key; FormatError naming it when impossible."""
+    from obspy import UTCDateTime
+
+    stamp = header[key].strip()
+    m = re.fullmatch(r"(\d{4})(\d{2})(\d{2})_(\d{2})(\d{2})(\d{2}(?:\.\d*)?)", stamp)
+    if m is None:
+        raise FormatError(f"ESM {key} {stamp!r} is not YYYYMMDD_HHMMSS")
+    try:
+        return UTCDateTime(*(int(x) for x in m.groups()[:5])) + float(m.group(6))
+    except ValueError as exc:
+        raise FormatError(f"ESM {key} {stamp!r} is not a time: {exc}") from None
+
+
+def _event(header: dict[str, str]) -> dict:
+    """The header's earthquake; an origin date or time that is not one is left unknown."""
+    from obspy import UTCDateTime
+
+    ev_date = header.get("EVENT_DATE_YYYYMMDD", "").strip()
+    ev_time = header.get("EVENT_TIME_HHMMSS", "").strip()
+    origin = None
+    if re.fullmatch(r"\d{8}", ev_date) and re.fullmatch(r"\d{6}(?:\.\d*)?", ev_time):
+        try:
+            origin = UTCDateTime(f"{ev_date}T{ev_time}")
+        except ValueError:
+            origin = None
+    mw, ml = _number(header, "MAGNITUDE_W"), _number(header, "MAGNITUDE_L")
+    return event_dict(
+        time=origin,
+        latitude=_number(header, "EVENT_LATITUDE_DEGREE"),
+        longitude=_number(header, "EVENT_LONGITUDE_DEGREE"),
+        depth_km=_number(header, "EVENT_DEPTH_KM"),
+        magnitude=mw if math.isfinite(mw) else ml if math.isfinite(ml) else None,
+        magnitude_type="Mw" if math.isfinite(mw) else "ML" if math.isfinite(ml) else None,
     )
