@@ -116,3 +116,26 @@ def test_attach_cli(shared_data, tmp_path, capsys):
     lines = out.read_text().splitlines()
     assert "7.1" in lines[1]
     assert lines[2].startswith("B,none,False")  # the unmatched row keeps its own id
+
+
+def test_the_library_calls_give_the_commands_output(tiny, tmp_path, capsys):
+    # issue 23: the command only parses; check_catalogs and scan_cases give its --json
+    from seisliq.catalogs import check_catalogs, scan_cases
+    from seisliq.materials import get_soil
+
+    assert main(["catalog", "check", str(tiny), "--depth-km", "15", "--json"]) == 0
+    command = json.loads(capsys.readouterr().out)
+    library = check_catalogs([tiny], get_soil("clay"), depth_km=15.0).to_json()
+    assert json.loads(json.dumps(library, allow_nan=False)) == command
+    assert (command["n"], command["n_buoyancy"]) == (3, 2)  # as the tiny table is built
+
+    path = tmp_path / "cases.csv"
+    path.write_text(
+        "mw,pga_g,dw_m,ds_m,sigma_v_eff_kpa,csr,liquefied,earthquake\n"
+        "7,0.30,0,5,50,0.2,Yes,E\n7,0.10,0,5,50,0.1,No,E\n"
+    )
+    assert main(["catalog", "cases", str(path), "--kind", "hu2021", "--json"]) == 0
+    command = json.loads(capsys.readouterr().out)
+    library = scan_cases(path, "hu2021").to_json()
+    assert json.loads(json.dumps(library, allow_nan=False)) == command
+    assert command["auc_buoyancy_score"] == 1.0

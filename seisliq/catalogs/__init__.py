@@ -20,7 +20,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .fig5 import fig5_check, fig5_summary
@@ -34,19 +33,25 @@ from .observations import (
     validate_catalog,
     write_catalog,
 )
+from .runs import CaseScan, CatalogCheck, check_catalogs, json_value, scan_cases
 
 __all__ = [
     "DISTANCE_TYPES",
     "REQUIRED_COLUMNS",
     "SHIPPED",
+    "CaseScan",
+    "CatalogCheck",
     "Imported",
     "build_shipped_catalogs",
+    "check_catalogs",
     "farthest_per_event",
     "fig5_check",
     "fig5_summary",
+    "json_value",
     "load_catalog",
     "read_hu2021_sites",
     "read_max_distance_compilation",
+    "scan_cases",
     "shipped_catalog_path",
     "validate_catalog",
     "write_catalog",
@@ -111,12 +116,3 @@ def build_shipped_catalogs(
     done["hu2021_farthest_gravelly_sites"] = Imported(far, hu.rejected)
     return done
 
-
-def _nan_to_none(value):  # JSON helper for the CLI
-    if isinstance(value, float | np.floating) and not np.isfinite(value):
-        return None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    return value

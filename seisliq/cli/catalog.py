@@ -12,6 +12,28 @@ import json
 import sys
 from pathlib import Path
 
+import pandas as pd
+
+from seisliq._io import atomic_write, check_output, savefig_atomic
+from seisliq.catalogs import (
+    build_shipped_catalogs,
+    read_hu2021_sites,
+    read_max_distance_compilation,
+    write_catalog,
+)
+from seisliq.catalogs.cases import CASE_KINDS, read_cases
+from seisliq.catalogs.events import attach_events, read_events
+from seisliq.catalogs.runs import (
+    LAWS,
+    THRESHOLD_NAMES,
+    bi2014_comparison,
+    check_catalogs,
+    json_value,
+    scan_cases,
+)
+from seisliq.catalogs.validation import validation_table
+from seisliq.materials import get_soil
+
 from ._args import nonnegative, positive, positive_int
 
 
@@ -106,26 +128,14 @@ def register(subparsers) -> None:
 
 
 def _json_default(value):
-    from seisliq.catalogs import _nan_to_none
-
-    return _nan_to_none(value)
-
-
-def _clean(d: dict) -> dict:
-    from seisliq.catalogs import _nan_to_none
-
-    return {k: _nan_to_none(v) for k, v in d.items()}
+    return json_value(value)
 
 
 def _check_output(path: Path, option: str, inputs) -> None:
-    from seisliq._io import check_output
-
     check_output(path, option, inputs=inputs, create_folder=True)
 
 
 def _write_csv(frame, path: Path) -> None:
-    from seisliq._io import atomic_write
-
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(
         path, lambda tmp: frame.to_csv(tmp, index=False, lineterminator="\n", encoding="utf-8")
@@ -134,159 +144,120 @@ def _write_csv(frame, path: Path) -> None:
 
 def _save_figure(fig, path: Path) -> None:
     """Save a figure atomically (temporary file in the same folder, then replace)."""
-    from seisliq._io import savefig_atomic
-
     path.parent.mkdir(parents=True, exist_ok=True)
     savefig_atomic(fig, path, dpi=150)
 
 
 def _check(args) -> int:
-    import pandas as pd
-
-    from seisliq.catalogs import fig5_check, fig5_summary, load_catalog
-    from seisliq.constants import G
-    from seisliq.materials import get_soil
-    from seisliq.seismic import PAPER_EQ6, WANG2007
-
     soil = get_soil(args.soil)
     if args.plot is not None:
         _check_output(args.plot, "--plot", args.catalogs)
-    law = WANG2007 if args.law == "wang2007" else PAPER_EQ6
-    g = G if args.g is None else args.g
-    if not g > 0:
-        raise ValueError(f"--g out of domain: allowed > 0 m s-2, got {g}")
-    checked = {}
-    for path in args.catalogs:
-        cat = load_catalog(path)
-        checked[cat["catalog"].iloc[0] if len(cat) else path.stem] = fig5_check(
-            cat,
-            soil,
-            depth_km=args.depth_km,
-            use_catalog_depth=args.catalog_depth,
-            g=g,
-            law=law,
-            frequency_law=args.frequency_law,
-            threshold=args.threshold,
-        )
-    allrows = pd.concat(checked.values(), ignore_index=True)
-    per = fig5_summary(allrows)
-    overall = fig5_summary(allrows, by=None).to_dict(orient="records")[0]
-    settings = {
-        "soil": soil.name,
-        "mu": soil.mu,
-        "rho_g": soil.rho_g,
-        "gamma_l": soil.gamma_l if args.threshold == "paper" else soil.threshold(args.threshold),
-        "depth_km": args.depth_km,
-        "catalog_depth": args.catalog_depth,
-        "g": g,
-        "law": args.law,
-        "frequency_law": args.frequency_law,
-        "threshold": args.threshold,
-    }
+    if args.g is not None and not args.g > 0:
+        raise ValueError(f"--g out of domain: allowed > 0 m s-2, got {args.g}")
+    result = check_catalogs(
+        args.catalogs,
+        soil,
+        depth_km=args.depth_km,
+        use_catalog_depth=args.catalog_depth,
+        g=args.g,
+        law=args.law,
+        frequency_law=args.frequency_law,
+        threshold=args.threshold,
+    )
+    g = result.settings["g"]
     if args.plot is not None:
-        from seisliq.plot.catalogs import fig5
+        from seisliq.plot.catalogs import fig5  # matplotlib: imported only to draw
 
         depths = (0.0, 15.0) if args.depth_km in (0.0, 15.0) else (args.depth_km,)
-        fig = fig5(checked, soil, depths_km=depths, g=g, law=law, frequency_law=args.frequency_law)
+        law = LAWS[args.law]
+        fig = fig5(
+            result.checked, soil, depths_km=depths, g=g, law=law, frequency_law=args.frequency_law
+        )
         _save_figure(fig, args.plot)
     if args.json:
-        out = {**_clean(overall), **settings}
-        records = per.to_dict(orient="records")
-        out["catalogs"] = {name: _clean(r) for name, r in zip(per.index, records, strict=True)}
-        json.dump(out, sys.stdout, indent=2, default=_json_default, allow_nan=False)
+        json.dump(result.to_json(), sys.stdout, indent=2, default=_json_default, allow_nan=False)
         print()
         return 0
-    cols = [
-        "event",
-        "magnitude",
-        "distance_km",
-        "r_km",
-        "energy_density",
-        "e_l",
-        "mw_buoyancy",
-        "mw_conventional",
-        "liquefied",
-        "buoyancy",
-        "conventional",
-    ]
+    _print_check(result, soil, args.depth_km, g, args.law)
+    return 0
+
+
+_CHECK_COLUMNS = [
+    "event",
+    "magnitude",
+    "distance_km",
+    "r_km",
+    "energy_density",
+    "e_l",
+    "mw_buoyancy",
+    "mw_conventional",
+    "liquefied",
+    "buoyancy",
+    "conventional",
+]
+
+
+def _print_check(result, soil, depth_km: float, g: float, law: str) -> None:
     with pd.option_context(
         "display.width", 200, "display.max_rows", 500, "display.max_colwidth", 36
     ):
         print(
             f"# soil {soil.name}: mu={soil.mu:g}, rho_g={soil.rho_g:g} kg/m3, "
-            f"Gamma_L={soil.gamma_l:.4g}; depth {args.depth_km:g} km; g={g:g}; eq6 {args.law}"
+            f"Gamma_L={soil.gamma_l:.4g}; depth {depth_km:g} km; g={g:g}; eq6 {law}"
         )
-        for name, frame in checked.items():
+        for name, frame in result.checked.items():
             print(f"\n## {name}")
-            print(frame[[c for c in cols if c in frame.columns]].to_string(float_format="%.4g"))
+            cols = [c for c in _CHECK_COLUMNS if c in frame.columns]
+            print(frame[cols].to_string(float_format="%.4g"))
         print("\n## summary")
-        print(per.to_string(float_format="%.3f"))
-    return 0
+        print(result.per_catalog.to_string(float_format="%.3f"))
 
 
 def _cases(args) -> int:
-    import numpy as np
-
-    from seisliq.catalogs.cases import bi2014_predict, confusion, read_cases, roc_auc
-    from seisliq.catalogs.validation import case_score
-
     if not (0 <= args.mu_min < args.mu_max) or not args.mu_step > 0:
         raise ValueError("need 0 <= --mu-min < --mu-max and --mu-step > 0")
     if args.plot is not None:
         _check_output(args.plot, "--plot", [args.table])
-    table = read_cases(args.table, args.kind)
-    cases = table.cases
-    mus = np.round(np.arange(args.mu_min, args.mu_max + 0.5 * args.mu_step, args.mu_step), 10)
-    kw = dict(threshold=args.threshold, rd=args.rd, msf=args.msf, rho_g=args.rho_g)
-    score = case_score(cases, **kw)
-    obs = cases["liquefied"].to_numpy(bool)
-    import pandas as pd
-
-    scan = pd.DataFrame([confusion(obs, score > m) for m in mus], index=pd.Index(mus, name="mu"))
-    best = scan["balanced_accuracy"].idxmax()
-    name = {"paper": "eq 3a", "effective_stress": "mu sigma'_v/sigma_v", "box": "mu"}[
-        args.threshold
-    ]
-    demand = "a_max" + (" r_d" if args.rd else "") + (" / MSF" if args.msf else "")
-    result = {
-        "table": str(args.table),
-        "kind": args.kind,
-        "threshold": args.threshold,
-        "demand": demand,
-        "n_cases": len(cases),
-        "n_rejected": len(table.rejected),
-        "n_liquefied": int(obs.sum()),
-        "auc_buoyancy_score": roc_auc(obs, score),
-        "best_mu": float(best),
-        "buoyancy_at_best_mu": _clean(scan.loc[[best]].to_dict(orient="records")[0]),
-        "buoyancy_at_mu_0.2_clay": _clean(confusion(obs, score > 0.2)),
-    }
+    result = scan_cases(
+        args.table,
+        args.kind,
+        mu_min=args.mu_min,
+        mu_max=args.mu_max,
+        mu_step=args.mu_step,
+        threshold=args.threshold,
+        rd=args.rd,
+        msf=args.msf,
+        rho_g=args.rho_g,
+    )
     if args.plot is not None:
-        from seisliq.plot.catalogs import mu_scan_figure
+        from seisliq.plot.catalogs import mu_scan_figure  # matplotlib: imported only to draw
 
-        _save_figure(mu_scan_figure({args.kind: scan}), args.plot)
-    if args.kind == "bi2014":
-        bi = bi2014_predict(cases)
-        result["bi2014"] = _clean(confusion(obs, bi["predicted"].to_numpy(bool)))
-        result["auc_bi2014_score"] = roc_auc(obs, -bi["fs"].to_numpy(float))
+        _save_figure(mu_scan_figure({args.kind: result.scan}), args.plot)
     if args.json:
-        json.dump(_clean(result), sys.stdout, indent=2, default=_json_default, allow_nan=False)
+        json.dump(result.to_json(), sys.stdout, indent=2, default=_json_default, allow_nan=False)
         print()
         return 0
+    _print_cases(result, args.table)
+    return 0
+
+
+def _print_cases(result, table: Path) -> None:
+    s = result.summary
     print(
-        f"# {args.table.name} ({args.kind}): {len(cases)} cases, {int(obs.sum())} liquefied, "
-        f"{len(table.rejected)} rejected"
+        f"# {table.name} ({s['kind']}): {s['n_cases']} cases, {s['n_liquefied']} liquefied, "
+        f"{s['n_rejected']} rejected"
     )
-    for reason in table.rejected.itertuples():
+    for reason in result.table.rejected.itertuples():
         print(f"#   rejected row {reason.row}: {reason.reason}")
-    print(f"# threshold {name}, demand {demand}")
-    print(f"# AUC of demand/Γ_L(μ=1): {result['auc_buoyancy_score']:.3f}")
+    name = THRESHOLD_NAMES[s["threshold"]]
+    print(f"# threshold {name}, demand {s['demand']}")
+    print(f"# AUC of demand/Γ_L(μ=1): {s['auc_buoyancy_score']:.3f}")
     blocks = [
-        (f"buoyancy {name}, best mu = {best:g}", result["buoyancy_at_best_mu"]),
-        (f"buoyancy {name}, mu = 0.2 (clay)", result["buoyancy_at_mu_0.2_clay"]),
+        (f"buoyancy {name}, best mu = {s['best_mu']:g}", s["buoyancy_at_best_mu"]),
+        (f"buoyancy {name}, mu = 0.2 (clay)", s["buoyancy_at_mu_0.2_clay"]),
     ]
-    if "bi2014" in result:
-        blocks.append(("Boulanger & Idriss 2014 (liquepy), FS < 1", result["bi2014"]))
+    if "bi2014" in s:
+        blocks.append(("Boulanger & Idriss 2014 (liquepy), FS < 1", s["bi2014"]))
     for label, cm in blocks:
         print(f"\n## {label}")
         print("                 predicted liq   predicted non")
@@ -296,13 +267,9 @@ def _cases(args) -> int:
             f"TPR {cm['tpr']:.3f}  TNR {cm['tnr']:.3f}  accuracy {cm['accuracy']:.3f}  "
             f"balanced {cm['balanced_accuracy']:.3f}"
         )
-    return 0
 
 
 def _validate(args) -> int:
-    from seisliq.catalogs.cases import CASE_KINDS, bi2014_predict, confusion, read_cases, roc_auc
-    from seisliq.catalogs.validation import bootstrap_interval, validation_table
-
     tables = {}
     for item in args.tables:
         kind, sep, path = item.partition("=")
@@ -326,27 +293,20 @@ def _validate(args) -> int:
         )
     if "bi2014" in tables:
         try:
-            cases = tables["bi2014"]
-            bi = bi2014_predict(cases)
+            bi = bi2014_comparison(tables["bi2014"], bootstrap=args.bootstrap, seed=args.seed)
         except ValueError as exc:  # liquepy absent
             print(f"\n(Boulanger & Idriss 2014 skipped: {exc})")
             return 0
-        obs = cases["liquefied"].to_numpy(bool)
-        score = -bi["fs"].to_numpy(float)
-        ci = bootstrap_interval(obs, score, -1.0, n=args.bootstrap, seed=args.seed)
-        cm = confusion(obs, bi["predicted"].to_numpy(bool))
+        (alo, ahi), (blo, bhi) = bi["auc_interval"], bi["balanced_accuracy_interval"]
         print(
-            f"\nBoulanger & Idriss 2014 (liquepy) on bi2014: AUC of -FS {roc_auc(obs, score):.3f} "
-            f"({ci['auc'][0]:.3f}–{ci['auc'][1]:.3f}), balanced accuracy of FS < 1 "
-            f"{cm['balanced_accuracy']:.3f} ({ci['balanced_accuracy'][0]:.3f}–"
-            f"{ci['balanced_accuracy'][1]:.3f}); no fitted parameter"
+            f"\nBoulanger & Idriss 2014 (liquepy) on bi2014: AUC of -FS {bi['auc']:.3f} "
+            f"({alo:.3f}–{ahi:.3f}), balanced accuracy of FS < 1 "
+            f"{bi['balanced_accuracy']:.3f} ({blo:.3f}–{bhi:.3f}); no fitted parameter"
         )
     return 0
 
 
 def _import(args) -> int:
-    from seisliq.catalogs import read_hu2021_sites, read_max_distance_compilation, write_catalog
-
     reader = read_max_distance_compilation if args.kind == "max-distance" else read_hu2021_sites
     if not args.source.is_file():
         raise ValueError(f"source file not found: {args.source}")
@@ -363,8 +323,6 @@ def _import(args) -> int:
 
 
 def _build(args) -> int:
-    from seisliq.catalogs import build_shipped_catalogs
-
     if not args.shared.is_dir():
         raise ValueError(f"--shared is not a folder: {args.shared}")
     for name, imported in build_shipped_catalogs(args.shared, args.out).items():
@@ -375,10 +333,6 @@ def _build(args) -> int:
 
 
 def _attach(args) -> int:
-    import pandas as pd
-
-    from seisliq.catalogs.events import attach_events, read_events
-
     if not args.table.is_file():
         raise ValueError(f"table file not found: {args.table}")
     _check_output(args.output, "--output", [args.table, args.events])
