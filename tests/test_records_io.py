@@ -20,6 +20,7 @@ from seisliq.records import (
     read_folder,
 )
 from seisliq.records._obspy import obspy
+from seisliq.records.readers import knet
 from seisliq.records.units import STANDARD_GRAVITY, gravity_scale
 
 Stream, Trace, UTCDateTime = obspy.Stream, obspy.Trace, obspy.UTCDateTime
@@ -229,8 +230,6 @@ def test_match_rejects_an_event_whose_waves_cannot_be_in_the_record():
 
 def test_fast_knet_reader_equals_obspys(tmp_path):
     # the vectorised sample parser gives ObsPy's Stream exactly (data, dtype and header)
-    from seisliq.records.formats import _read_knet
-
     lines = KNET.read_text().splitlines(keepends=True)
     (tmp_path / "short.knet").write_text("".join(lines[: len(lines) // 3]))
     (tmp_path / "crlf.knet").write_bytes("".join(lines).replace("\n", "\r\n").encode())
@@ -239,7 +238,7 @@ def test_fast_knet_reader_equals_obspys(tmp_path):
     (tmp_path / "float.knet").write_text("".join(floats + lines[memo + 2 :]))
     for path in (KNET, *(tmp_path / n for n in ("short.knet", "crlf.knet", "float.knet"))):
         ref = obspy.read(str(path))[0]
-        got = _read_knet(path)[0]
+        got = knet.read(path)[0]
         got.stats._format = "KNET"
         assert got.data.dtype == ref.data.dtype
         np.testing.assert_array_equal(got.data, ref.data)
