@@ -14,8 +14,8 @@ import pytest
 import xarray as xr
 from numpy.testing import assert_array_equal
 
+from seisliq.fields.rasters import grid_from_file
 from seisliq.maps import Event, Grid, SoilFields, scenario_map, soil_from_netcdf, write_netcdf
-from seisliq.maps.rasters import grid_from_file
 
 EVENT = Event(magnitude=7.6, longitude=139.2, latitude=38.4, depth_km=40.0, name="Niigata 1964")
 

@@ -16,8 +16,8 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from seisliq import seismic, theory
 from seisliq.geo import epicentral_km
+from seisliq.grids.cf import FLAG, LIQUEFIABLE_FILL
 from seisliq.maps import Event, Grid, SoilFields, scenario_map
-from seisliq.maps.cf import FLAG, LIQUEFIABLE_FILL
 from seisliq.maps.scenario import REFERENCE_BUILDING, SCENARIO_VARIABLES
 
 NIIGATA = Event(magnitude=7.6, longitude=139.2, latitude=38.4, depth_km=40.0, name="Niigata 1964")

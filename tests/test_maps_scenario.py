@@ -9,6 +9,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from seisliq import seismic, theory
 from seisliq.geo import epicentral_km
+from seisliq.grids.cf import FLAG
 from seisliq.maps import (
     DOMAIN_FLAGS,
     EARTH_RADIUS_KM,
@@ -20,7 +21,6 @@ from seisliq.maps import (
     reach_km,
     scenario_map,
 )
-from seisliq.maps.cf import FLAG
 from seisliq.maps.scenario import FLOAT_VARIABLES
 
 NIIGATA = Event(magnitude=7.6, longitude=139.2, latitude=38.4, depth_km=40.0, name="Niigata 1964")

@@ -10,9 +10,9 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from seisliq import seismic, theory
+from seisliq.fields.rasters import read_field
+from seisliq.grids.cf import FLAG
 from seisliq.maps import Grid, SoilFields, read_shakemap, shakemap_map
-from seisliq.maps.cf import FLAG
-from seisliq.maps.rasters import read_field
 from seisliq.maps.summary import compare_footprints
 
 LOMA = "shakemap/loma_prieta_19891018000415_grid.xml"
