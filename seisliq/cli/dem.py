@@ -59,7 +59,7 @@ def _load(args):
         if value is not None:
             shaking[name] = value
     changes = {"shaking": shaking} if shaking else {}
-    if getattr(args, "threads", None):
+    if getattr(args, "threads", None) is not None:  # --threads 0 is refused, not ignored
         changes["numerics"] = {"threads": args.threads}
     return scene.replace(**changes) if changes else scene
 

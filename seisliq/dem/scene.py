@@ -74,6 +74,8 @@ MIN_STEPS_PER_PERIOD = 20
 #: a shaking or a settling of more time steps than this is refused before it starts (days of
 #: computing even for the smallest scenes: the engine takes ~1e6 body-steps per second)
 MAX_STEPS = 10**10
+#: most numba threads (chunks of the pair forces) a scene may ask for
+MAX_THREADS = 1024
 
 #: keys renamed in version 0.2 (old name -> new name), per table; the old names are read for
 #: one more release with a DeprecationWarning
@@ -426,7 +428,12 @@ def _validate(s: Scene) -> None:
     _positive("numerics.settle_max_time", nu.settle_max_time)
     _check(0 < nu.max_overlap < 1, "numerics.max_overlap", "in (0, 1)", nu.max_overlap)
     _check(0 < nu.skin <= 1, "numerics.skin", "in (0, 1]", nu.skin)
-    _check(nu.threads >= 1, "numerics.threads", ">= 1", nu.threads)
+    _check(
+        1 <= nu.threads <= MAX_THREADS,
+        "numerics.threads",
+        f"1 to {MAX_THREADS} (the pair forces are split into this many chunks)",
+        nu.threads,
+    )
     _check_run(s)
     if it is not None:
         _positive("intruder.diameter", it.diameter)

@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from hostile import run_cli
+from hostile import record, run_cli
 
 from seisliq.cli import main
 from seisliq.dem import observe, sweep
@@ -464,6 +464,7 @@ def test_non_finite_zero_and_negative_values_name_their_key(key, value):
     msg = str(err.value)
     assert msg.startswith(f"scene key {key} out of domain: allowed "), msg
     assert "\n" not in msg
+    record(f"scene {key} = {value!r}", True)
 
 
 @pytest.mark.parametrize("value", ["inf", "nan", "-inf", "0", "-6e-10", '"abc"'])
@@ -497,6 +498,7 @@ def test_values_that_crashed_or_never_end_are_refused(table, values, key):
     d = _periodic(**{table: values})
     with pytest.raises(ValueError, match=rf"^scene key {re.escape(key)} out of domain"):
         scene_from_dict(d)
+    record(f"scene {table}.{values}", True)
 
 
 def test_a_run_of_too_many_time_steps_names_the_estimate():
@@ -557,3 +559,42 @@ def test_classify_needs_one_period_of_samples(n):
         t[: n + 1], np.ones(n + 1), ax[: n + 1], ramp=0.0, g=9.81, well_posed=True
     )
     assert unchecked[2] == "rigid"
+
+
+# ------------------------------------------------------------------ issue 22: sweeps and threads
+@pytest.mark.parametrize(
+    ("gamma", "freq", "match"),
+    [
+        # 1e8 values: 16 GB of points and tasks before the first run (measured)
+        ("log:0.005:0.5:100000000", "5", r"gamma: 'log:0\.005:0\.5:100000000' asks 100,000,000"),
+        ("lin:0.01:0.5:200000", "5", r"gamma: .* asks 200,000 values; allowed N <= 100,000"),
+        ("log:0.005:0.5:1000", "log:1:10:1000", r"1,000 × 1,000 × 1 = 1,000,000 runs"),
+    ],
+)
+def test_a_sweep_of_too_many_runs_is_refused(scene_file, tmp_path, capsys, gamma, freq, match):
+    out = tmp_path / "r.csv"
+    argv = ["dem", "sweep", str(scene_file), "--gamma", gamma, "--freq", freq, "-o", str(out)]
+    rc, _, err = run_cli([*argv, "--no-progress"], capsys)
+    assert rc == 2
+    assert re.search(match, err), err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-1"])
+def test_a_sweep_refuses_min_periods_that_are_not_a_number(scene_file, tmp_path, capsys, value):
+    out = tmp_path / "r.csv"
+    argv = ["dem", "sweep", str(scene_file), "--gamma", "0.1", "--freq", "5", "-o", str(out)]
+    rc, _, err = run_cli([*argv, "--min-periods", value, "--no-progress"], capsys)
+    assert rc == 2
+    assert "min_periods must be finite and >= 0" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("threads", [1025, 100_000, 0, -2])
+def test_threads_out_of_range_name_the_key(scene_file, tmp_path, capsys, threads):
+    """``--threads 100000`` split 65 grains into 1e5 chunks: a run of hours."""
+    out = tmp_path / "o.nc"
+    rc, _, err = run_cli(_run_argv(scene_file, "-o", str(out), "--threads", str(threads)), capsys)
+    assert rc == 2
+    assert "numerics.threads out of domain: allowed 1 to 1024" in err
+    assert not out.exists()

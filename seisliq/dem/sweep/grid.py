@@ -26,6 +26,10 @@ __all__ = [
     "scene_for_water",
 ]
 
+#: most runs a sweep (Γ × f × water) or one axis of it may ask for: each run takes seconds to
+#: minutes, and the points, tasks and rows are held in memory
+MAX_RUNS = 100_000
+
 
 @dataclass(frozen=True)
 class Point:
@@ -90,6 +94,11 @@ def parse_floats(spec: str | Iterable[float], name: str) -> list[float]:
             ) from None
         if n < 1 or a <= 0 or b <= 0:
             raise ValueError(f"{name}: {spec!r} needs START, STOP > 0 and N >= 1")
+        if n > MAX_RUNS:
+            raise ValueError(
+                f"{name}: {spec!r} asks {n:,} values; allowed N <= {MAX_RUNS:,} (each value "
+                "is a run of seconds to minutes)"
+            )
         vals = list(np.geomspace(a, b, n) if kind == "log" else np.linspace(a, b, n))
     else:
         try:
@@ -105,9 +114,17 @@ def parse_floats(spec: str | Iterable[float], name: str) -> list[float]:
 
 def grid(gammas: Iterable[float], freqs: Iterable[float], waters: Iterable[str]) -> list[Point]:
     """All points Γ × f × water (f outermost, then water, then Γ: a sweep cut short has
-    every water condition at the frequencies it reached)."""
+    every water condition at the frequencies it reached); more than :data:`MAX_RUNS` is
+    refused before they are made."""
     waters = list(waters)
     gammas = list(gammas)
+    freqs = list(freqs)
+    n = len(gammas) * len(freqs) * len(waters)
+    if n > MAX_RUNS:
+        raise ValueError(
+            f"--gamma × --freq × --water: {len(gammas):,} × {len(freqs):,} × {len(waters):,} = "
+            f"{n:,} runs; allowed at most {MAX_RUNS:,} (each a run of seconds to minutes)"
+        )
     return [Point(g, f, w) for f in freqs for w in waters for g in gammas]
 
 

@@ -153,8 +153,8 @@ def run_sweep(
     results = Path(results)
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
-    if min_periods < 0:
-        raise ValueError(f"min_periods must be >= 0, got {min_periods}")
+    if not (math.isfinite(min_periods) and min_periods >= 0):
+        raise ValueError(f"min_periods must be finite and >= 0, got {min_periods}")
     say = log or (lambda m: None)
     base_dur = base.shaking.duration if duration is None else float(duration)
     if not base_dur > 0:
