@@ -27,6 +27,8 @@ from .sweep import Point, run_sweep
 __all__ = ["Onset", "find_onset", "is_above"]
 
 CRITERIA = ("liquefied", "gel", "accel", "slip", "slip_deep")
+#: the finest bracket a search may ask for: its runs' Γ are rounded to 6 significant digits
+MIN_RTOL = 1e-4
 #: early stop used by default (module-level so the default is one shared frozen object)
 DEFAULT_EARLY_STOP = EarlyStop()
 
@@ -142,7 +144,7 @@ def find_onset(
     results : path       results table of the runs (resumable)
     criterion : str      "liquefied" (rigid→HL/GEL, Γ_L), "gel" (→GEL, Γ_GE), "accel" or
                          "slip" (see :func:`is_above`; "slip" runs without early stop)
-    rtol : float         stop when hi/lo < 1 + rtol, > 0
+    rtol : float         stop when hi/lo < 1 + rtol, finite and >= :data:`MIN_RTOL`
 
     Returns
     -------
@@ -152,8 +154,11 @@ def find_onset(
         raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
     if not (0 < lo < hi and math.isfinite(hi)):
         raise ValueError(f"bracket: need 0 < lo < hi, got lo={lo!r}, hi={hi!r}")
-    if not rtol > 0:
-        raise ValueError(f"rtol must be > 0, got {rtol!r}")
+    if not (MIN_RTOL <= rtol and math.isfinite(rtol)):
+        raise ValueError(
+            f"rtol must be finite and >= {MIN_RTOL:g} (the runs' Γ are rounded to 6 digits), "
+            f"got {rtol!r}"
+        )
     if not frequency > 0:
         raise ValueError(f"frequency must be > 0 Hz, got {frequency!r}")
     if criterion in ("slip", "slip_deep"):

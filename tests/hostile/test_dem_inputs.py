@@ -598,3 +598,15 @@ def test_threads_out_of_range_name_the_key(scene_file, tmp_path, capsys, threads
     assert rc == 2
     assert "numerics.threads out of domain: allowed 1 to 1024" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("rtol", ["0", "nan", "inf", "1e-12", "-0.1"])
+def test_an_onset_search_refuses_a_bracket_finer_than_its_rounding(
+    scene_file, tmp_path, capsys, rtol
+):
+    out = tmp_path / "o.csv"
+    argv = ["dem", "onset", str(scene_file), "--lo", "0.01", "--hi", "0.1", "-o", str(out)]
+    rc, _, err = run_cli([*argv, "--rtol", rtol], capsys)
+    assert rc == 2
+    assert "rtol must be finite and >= 0.0001" in err
+    assert not out.exists()
