@@ -18,7 +18,6 @@ Routes
 
 from __future__ import annotations
 
-import sys
 import warnings
 from dataclasses import dataclass, field
 
@@ -73,19 +72,14 @@ class ShakingField:
 
 
 def __getattr__(name: str):
-    """``Shaking``: the old name of :class:`ShakingField` (issue 23), kept for one release.
-
-    It warns (DeprecationWarning) where it is used from outside the package; modules of
-    seisliq that still use it (they move to the new name in their own change) do not warn,
-    so that importing them never turns into an error under ``-W error``."""
+    """``Shaking``: the old name of :class:`ShakingField` (issue 23), kept for one release with
+    a DeprecationWarning (the DEM's sinusoid is :class:`seisliq.dem.scene.Shaking`)."""
     if name == "Shaking":
-        caller = sys._getframe(1).f_globals.get("__name__", "")
-        if not caller.startswith("seisliq."):
-            warnings.warn(
-                "seisliq.groundmotion.Shaking is deprecated (it is not the DEM's Shaking "
-                "sinusoid): use seisliq.groundmotion.ShakingField",
-                DeprecationWarning,
-                stacklevel=2,
-            )
+        warnings.warn(
+            "seisliq.groundmotion.Shaking is deprecated (it is not the DEM's Shaking "
+            "sinusoid): use seisliq.groundmotion.ShakingField",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return ShakingField
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
