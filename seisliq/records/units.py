@@ -37,6 +37,9 @@ __all__ = [
     "UserUnits",
     "gravity_scale",
     "knet_units_check",
+    "response_units",
+    "to_acceleration",
+    "trace_from_response",
 ]
 
 #: Standard gravity [m s-2], the unit "g" of accelerometers (CGPM 1901).
@@ -54,6 +57,8 @@ UNIT_FACTORS = {
 GRAVITY_RTOL = 0.02
 #: SAC ``idep`` code of acceleration (IACC).
 SAC_IACC = 8
+#: SAC ``idep`` codes of displacement (6, IDISP) and velocity (7, IVEL)
+SAC_NOT_ACCELERATION = frozenset({6, 7})
 #: StationXML input units of acceleration, velocity and displacement (upper case).
 ACC_UNITS = {"M/S**2", "M/S2", "M/S/S", "M/SEC**2", "M/S^2"}
 VEL_UNITS = {"M/S", "M/SEC"}
@@ -179,4 +184,67 @@ def trace_from_response(trace, inventory, band: tuple[float, float], full: bool)
     raise UnitError(
         f"StationXML input units of {trace.id} are {units or 'empty'}: "
         "not acceleration, velocity or displacement"
+    )
+
+
+def to_acceleration(
+    trace,
+    path: str,
+    fmt: str,
+    *,
+    inventory=None,
+    user_units: UserUnits | None = None,
+    processing=None,
+    full_response: bool = False,
+    gravity: tuple[str, float] | None = None,
+) -> tuple[np.ndarray, str]:
+    """Acceleration [m s-2] of ``trace`` (of file ``path``, format ``fmt``) and the source of
+    its units, in the order of the module docstring; UnitError when they are unknown.
+
+    ``processing`` (a :class:`seisliq.records.metrics.Processing`) gives the pass band of a
+    StationXML response removal; ``gravity`` is the scale of the station's SAC channels found
+    from gravity on its vertical (:func:`gravity_scale`), or None."""
+    dt = trace.stats.delta
+    own = trace.stats.get("seisliq")
+    if own is not None:  # seisliq's own readers: SI already, from the file's header
+        if own.get("quantity") != "acceleration":
+            raise UnitError(f"{fmt} trace of {own.get('quantity')}, not acceleration")
+        return np.asarray(trace.data, dtype=np.float64), f"{fmt} header: {own['scale']}"
+    if fmt == "KNET":
+        knet_units_check(path, trace)
+        acc = trace.data.astype(np.float64)
+        acc *= trace.stats.calib
+        return acc, "K-NET scale factor (gal)"
+    if response_units(inventory, trace.id, trace.stats.starttime) is not None:
+        tr = trace.copy()
+        source = trace_from_response(tr, inventory, processing.band(dt), full_response)
+        return np.asarray(tr.data, dtype=np.float64), source
+    if fmt == "SAC" and trace.stats.sac.get("idep") in SAC_NOT_ACCELERATION:
+        raise UnitError(
+            f"SAC idep={trace.stats.sac.get('idep')} says displacement or velocity, "
+            "not acceleration (8, IACC)"
+        )
+    if user_units is not None:
+        acc = trace.data.astype(np.float64)
+        acc *= user_units.factor
+        return acc, f"user: data x {user_units.gain:g} in {user_units.units}"
+    if fmt == "SAC":
+        idep = trace.stats.sac.get("idep")
+        if idep != SAC_IACC:
+            raise UnitError(
+                f"SAC idep={idep} is not acceleration (8, IACC) and no units were given"
+            )
+        if gravity is None:
+            raise UnitError(
+                "SAC idep=8 (acceleration) without a scale: no vertical SAC channel of this "
+                "station carries gravity; give the units (e.g. --units g)"
+            )
+        name, factor = gravity
+        return (
+            trace.data.astype(np.float64) * trace.stats.calib * factor,
+            f"SAC idep=8, scale {name} from gravity on the vertical channel",
+        )
+    raise UnitError(
+        f"no StationXML response for {trace.id} at {trace.stats.starttime} and no units "
+        f"given ({fmt} data are counts or of unknown scale)"
     )
