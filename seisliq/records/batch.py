@@ -11,8 +11,11 @@ import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
+import pandas as pd
+from tqdm import tqdm
 
 from .. import theory
 from .._checks import renamed_keywords
@@ -23,7 +26,7 @@ from ..materials import Soil
 from .compare import compare_with_theory, sinking_columns
 from .formats import read_waveforms
 from .memory import BASE_BYTES, default_budget, format_bytes
-from .metrics import Processing, _peak_frequency, component_metrics
+from .metrics import Processing, component_metrics, peak_frequency
 from .reading import (
     META_SUFFIXES,
     Problem,
@@ -51,6 +54,8 @@ EVIDENCE_COLUMNS = [
     "events_rejected",
 ]
 
+#: Columns of the report: the file, what became of it, why, and the trace concerned.
+REPORT_COLUMNS = ["path", "status", "reason", "trace_id"]
 #: Columns the records table always has, in order (more follow).
 RECORD_COLUMNS = [
     "path",
@@ -110,57 +115,60 @@ def record_metrics(
     horizontals' smoothed spectra, T_m the Rathje mean period of their pooled spectra.
     """
     processing = processing or Processing()
-    comp_rows, metrics = [], {}
+    metrics = {}
+    comp_rows = []
     for c in record.components:
-        m = component_metrics(c.acceleration, c.dt, processing)
-        metrics[c.trace_id] = m
-        notes = list(c.notes)
-        if c.header_pga and abs(m.pga - c.header_pga) > max(
-            HEADER_PGA_RTOL * c.header_pga, c.header_pga_atol
-        ):
-            name = "Max. Acc." if c.file_format == "KNET" else "peak"
-            notes.append(f"PGA differs from the header {name} {c.header_pga:.6g} m/s2")
-        comp_rows.append(
-            {
-                "path": c.path,
-                "trace_id": c.trace_id,
-                "network": c.network,
-                "station": c.station,
-                "location": c.location,
-                "channel": c.channel,
-                "orientation": c.orientation,
-                "horizontal": c.horizontal,
-                "format": c.file_format,
-                "units_source": c.units_source,
-                "processing": c.processing,
-                "sampling_hz": 1.0 / c.dt,
-                "npts": m.npts,
-                "starttime": str(c.starttime),
-                "pga_m_s2": m.pga,
-                "gamma": m.pga / g,
-                "header_pga_m_s2": c.header_pga if c.header_pga is not None else math.nan,
-                "pgv_m_s": m.pgv,
-                "dominant_frequency_hz": m.dominant_frequency,
-                "mean_period_s": m.mean_period,
-                "significant_duration_s": m.significant_duration,
-                "arias_intensity_m_s": m.arias_intensity,
-                "notes": "; ".join(notes),
-            }
-        )
+        metrics[c.trace_id] = m = component_metrics(c.acceleration, c.dt, processing)
+        comp_rows.append(_component_row(c, m, g))
     hor = [metrics[c.trace_id] for c in record.horizontals]
-    spectra = np.array([m.spectrum for m in hor])
-    # quadratic mean over the horizontals where each is defined (NaN outside its pass band)
-    ok = np.isfinite(spectra)
-    n_ok = ok.sum(axis=0)
-    power = np.where(ok, spectra, 0.0) ** 2
-    quad = np.where(n_ok > 0, np.sqrt(power.sum(axis=0) / np.maximum(n_ok, 1)), np.nan)
-    f_dom = _combined_peak(quad)
-    den = sum(m.tm_den for m in hor)
-    t_m = sum(m.tm_num for m in hor) / den if den > 0 else math.nan
-    ev = record.event
-    first = record.first
-    r_hyp = hypocentral_km(record)
     row = {
+        **_identity_columns(record),
+        **_shaking_columns(hor),
+        **_station_event_columns(record),
+        **_provenance_columns(record, comp_rows),
+    }
+    return row, comp_rows
+
+
+def _component_row(c, m, g: float) -> dict:
+    """The components table's row of component ``c`` with its metrics ``m``."""
+    notes = list(c.notes)
+    if c.header_pga and abs(m.pga - c.header_pga) > max(
+        HEADER_PGA_RTOL * c.header_pga, c.header_pga_atol
+    ):
+        name = "Max. Acc." if c.file_format == "KNET" else "peak"
+        notes.append(f"PGA differs from the header {name} {c.header_pga:.6g} m/s2")
+    return {
+        "path": c.path,
+        "trace_id": c.trace_id,
+        "network": c.network,
+        "station": c.station,
+        "location": c.location,
+        "channel": c.channel,
+        "orientation": c.orientation,
+        "horizontal": c.horizontal,
+        "format": c.file_format,
+        "units_source": c.units_source,
+        "processing": c.processing,
+        "sampling_hz": 1.0 / c.dt,
+        "npts": m.npts,
+        "starttime": str(c.starttime),
+        "pga_m_s2": m.pga,
+        "gamma": m.pga / g,
+        "header_pga_m_s2": c.header_pga if c.header_pga is not None else math.nan,
+        "pgv_m_s": m.pgv,
+        "dominant_frequency_hz": m.dominant_frequency,
+        "mean_period_s": m.mean_period,
+        "significant_duration_s": m.significant_duration,
+        "arias_intensity_m_s": m.arias_intensity,
+        "notes": "; ".join(notes),
+    }
+
+
+def _identity_columns(record: Record) -> dict:
+    """Which sensor: files, station, channels, start, rate."""
+    first = record.first
+    return {
         "path": ";".join(c.path for c in record.components),
         "network": first.network,
         "station": first.station,
@@ -170,15 +178,38 @@ def record_metrics(
         "horizontal_channels": ",".join(c.channel for c in record.horizontals),
         "starttime": str(min(c.starttime for c in record.components)),
         "sampling_hz": 1.0 / first.dt,
+    }
+
+
+def _shaking_columns(hor: list) -> dict:
+    """The shaking of the horizontals ``hor`` (their ComponentMetrics): peaks, geometric
+    means, the dominant frequency of their quadratic-mean spectrum, the pooled mean period."""
+    spectra = np.array([m.spectrum for m in hor])
+    # quadratic mean over the horizontals where each is defined (NaN outside its pass band)
+    ok = np.isfinite(spectra)
+    n_ok = ok.sum(axis=0)
+    power = np.where(ok, spectra, 0.0) ** 2
+    quad = np.where(n_ok > 0, np.sqrt(power.sum(axis=0) / np.maximum(n_ok, 1)), np.nan)
+    den = sum(m.tm_den for m in hor)
+    t_m = sum(m.tm_num for m in hor) / den if den > 0 else math.nan
+    return {
         "pga_m_s2": max(m.pga for m in hor),
         "pga_geomean_m_s2": _geomean([m.pga for m in hor]),
         "pgv_m_s": max(m.pgv for m in hor),
         "pgv_geomean_m_s": _geomean([m.pgv for m in hor]),
-        "dominant_frequency_hz": f_dom,
+        "dominant_frequency_hz": _combined_peak(quad),
         "mean_period_s": t_m,
         "mean_frequency_hz": 1.0 / t_m if t_m > 0 else math.nan,
         "significant_duration_s": max(m.significant_duration for m in hor),
         "arias_intensity_m_s": max(m.arias_intensity for m in hor),
+    }
+
+
+def _station_event_columns(record: Record) -> dict:
+    """The station's position, the earthquake assigned, and the distances."""
+    ev = record.event
+    r_hyp = hypocentral_km(record)
+    return {
         "station_latitude": record.station_coords[0] if record.station_coords else math.nan,
         "station_longitude": record.station_coords[1] if record.station_coords else math.nan,
         "event_id": ev.id if ev else "",
@@ -193,32 +224,34 @@ def record_metrics(
             record.epicentral_km if record.epicentral_km is not None else math.nan
         ),
         "hypocentral_distance_km": r_hyp if r_hyp is not None else math.nan,
+    }
+
+
+def _provenance_columns(record: Record, comp_rows: list[dict]) -> dict:
+    """Where the numbers come from: units, flags, format, processing, the event check and
+    the components' notes."""
+    check = record.event_check
+    return {
         "units_source": "; ".join(dict.fromkeys(c.units_source for c in record.components)),
         "flags": "; ".join(record.flags),
         "format": ",".join(dict.fromkeys(c.file_format for c in record.components)),
         "processing": ",".join(dict.fromkeys(c.processing for c in record.components)),
-        "event_check": record.event_check.status if record.event_check else "",
-        "record_start_lag_s": record.event_check.lag_s if record.event_check else math.nan,
+        "event_check": check.status if check else "",
+        "record_start_lag_s": check.lag_s if check else math.nan,
         "event_check_reason": "; ".join(
-            [*record.rejected_events]
-            + (
-                [record.event_check.reason]
-                if record.event_check and record.event_check.usable
-                else []
-            )
+            [*record.rejected_events] + ([check.reason] if check and check.usable else [])
         ),
         "events_rejected": ",".join(r.split(":", 1)[0] for r in record.rejected_events),
         "notes": "; ".join(
             dict.fromkeys(n for r in comp_rows if r["notes"] for n in [r["notes"]])
         ),
     }
-    return row, comp_rows
 
 
 def _combined_peak(quad: np.ndarray | None) -> float:
     if quad is None or not np.isfinite(quad).any() or not np.nanmax(quad) > 0:
         return math.nan
-    return _peak_frequency(quad)
+    return peak_frequency(quad)
 
 
 def _usable_as_mw(magnitude_type: str) -> bool:
@@ -299,33 +332,85 @@ def process_records(
     -------
     BatchResult
     """
-    import pandas as pd
-
     if frequency not in ("peak", "mean"):
         raise ValueError(f"frequency must be 'peak' or 'mean', got {frequency!r}")
     processing = processing or Processing()
+    budget = _checked_budget(memory)
+    files, skipped = scan_paths(paths)
+    if not files and not skipped:
+        raise ValueError("paths: no file found")
+    problems: list[Problem] = list(skipped)
+    given_events = _given_events(events, catalogs, budget)
+    inventory = _given_inventory(inventories, budget)
+    inventory, folder_events, waveform_files = _sort_inputs(files, inventory, budget, problems)
+    read = _Reading(inventory, user_units, processing, full_response, budget)
+    rows, comp_rows = _process_folders(
+        waveform_files, given_events, folder_events, read, progress, problems
+    )
+    theory_options = _Theory(soil, frequency, layer_depth, immersed_fraction, rho_b, threshold)
+    return BatchResult(
+        _records_table(rows, theory_options),
+        pd.DataFrame(comp_rows),
+        pd.DataFrame([vars(p) for p in problems], columns=REPORT_COLUMNS),
+        len(files) + len(skipped),
+    )
+
+
+class _Reading(NamedTuple):
+    """How every folder of a batch is read (:func:`seisliq.records.reading.read_folder`)."""
+
+    inventory: object
+    user_units: UserUnits | None
+    processing: Processing
+    full_response: bool
+    budget: int
+
+
+class _Theory(NamedTuple):
+    """The options of the theory columns (:func:`compare_with_theory`)."""
+
+    soil: Soil
+    frequency: str
+    layer_depth: float | None
+    immersed_fraction: float
+    rho_b: float
+    threshold: str
+
+
+def _checked_budget(memory: int | None) -> int:
+    """The memory budget [bytes]: ``memory``, or the default; refused below BASE_BYTES."""
     budget = default_budget() if memory is None else int(memory)
     if budget < BASE_BYTES:
         raise ValueError(
             f"memory out of domain: allowed at least {format_bytes(BASE_BYTES)} (the "
             f"interpreter and its libraries), got {format_bytes(budget)}"
         )
-    files, skipped = scan_paths(paths)
-    if not files and not skipped:
-        raise ValueError("paths: no file found")
-    problems: list[Problem] = list(skipped)
-    global_events = list(events or [])
+    return budget
+
+
+def _given_events(events, catalogs, budget: int) -> list[Event]:
+    """The events given for every record (in code and in catalog files), once per id."""
+    found = list(events or [])
     for cat in catalogs:
-        global_events += read_catalog(cat, memory=budget)  # one that fails is an error
-    global_events = _one_event_per_id(global_events)
+        found += read_catalog(cat, memory=budget)  # one that fails is an error
+    return _one_event_per_id(found)
+
+
+def _given_inventory(inventories, budget: int):
+    """The StationXML inventories given for every record, merged (None without any)."""
     inventory = None
     for inv_path in inventories:
         kind, obj = read_metadata(Path(inv_path), budget)
         if kind != "inventory":
             raise ValueError(f"inventories: {inv_path} is not StationXML")
         inventory = obj if inventory is None else inventory + obj
+    return inventory
 
-    # pass 1: metadata among the inputs (inventories for all, events for their folder)
+
+def _sort_inputs(files: list[Path], inventory, budget: int, problems: list[Problem]):
+    """Pass 1: the metadata among the inputs (StationXML for all records, catalogs for their
+    folder's) and the waveform files by folder: (inventory, folder events, folder files).
+    A file with a metadata suffix that is not metadata is tried as a waveform file."""
     folder_events: dict[Path, list[Event]] = defaultdict(list)
     waveform_files: dict[Path, list[Path]] = defaultdict(list)
     for f in files:
@@ -338,11 +423,8 @@ def process_records(
             try:
                 read_waveforms(f, budget)
             except ValueError:
-                problems.append(
-                    Problem(
-                        path_text(f), "error", f"neither a waveform file nor metadata: {meta_exc}"
-                    )
-                )
+                why = f"neither a waveform file nor metadata: {meta_exc}"
+                problems.append(Problem(path_text(f), "error", why))
                 continue
             waveform_files[f.parent].append(f)
             continue
@@ -355,36 +437,36 @@ def process_records(
             problems.append(
                 Problem(path_text(f), "metadata", f"event catalog, {len(obj)} event(s)")
             )
+    return inventory, folder_events, waveform_files
 
-    # pass 2: waveforms, folder by folder
+
+def _process_folders(
+    waveform_files, given_events, folder_events, read: _Reading, progress, problems
+):
+    """Pass 2: the records of each folder and their metrics rows (records, components); a
+    record whose metrics fail is a report line per component."""
     rows, comp_rows = [], []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=sum(len(v) for v in waveform_files.values()), unit="file")
+    bar = (
+        tqdm(total=sum(len(v) for v in waveform_files.values()), unit="file") if progress else None
+    )
     for folder in sorted(waveform_files):
         fl = waveform_files[folder]
         records, probs = read_folder(
             fl,
-            inventory=inventory,
-            events=global_events + folder_events.get(folder, []),
-            user_units=user_units,
-            processing=processing,
-            full_response=full_response,
-            memory=budget,
+            inventory=read.inventory,
+            events=given_events + folder_events.get(folder, []),
+            user_units=read.user_units,
+            processing=read.processing,
+            full_response=read.full_response,
+            memory=read.budget,
         )
         problems += probs
         for rec in records:
             try:
-                row, crow = record_metrics(rec, processing)
+                row, crow = record_metrics(rec, read.processing)
             except Exception as exc:  # one record never stops the batch
-                for c in rec.components:
-                    problems.append(
-                        Problem(
-                            c.path, "refused", f"metrics: {type(exc).__name__}: {exc}", c.trace_id
-                        )
-                    )
+                why = f"metrics: {type(exc).__name__}: {exc}"
+                problems += [Problem(c.path, "refused", why, c.trace_id) for c in rec.components]
                 continue
             rows.append(row)
             comp_rows += crow
@@ -392,54 +474,54 @@ def process_records(
             bar.update(len(fl))
     if bar is not None:
         bar.close()
+    return rows, comp_rows
 
+
+def _records_table(rows: list[dict], opts: _Theory):
+    """The records table: the metrics rows, the theory's columns (eqs 1, 5-8 and the sinking
+    after the significant duration), in the order RECORD_COLUMNS, the rest, EVIDENCE_COLUMNS."""
     table = pd.DataFrame(rows)
-    if len(table):
-        f_col = "dominant_frequency_hz" if frequency == "peak" else "mean_frequency_hz"
-        usable = np.array([_usable_as_mw(t) for t in table["magnitude_type"]], dtype=bool)
-        mw = np.where(usable, table["magnitude"], np.nan)
-        table["magnitude_assumed_mw"] = (
-            usable
-            & (table["magnitude_type"] == "").to_numpy()
-            & (np.isfinite(table["magnitude"].to_numpy()))
-        )
-        checks = compare_with_theory(
-            table["pga_m_s2"].to_numpy(),
-            table["pgv_m_s"].to_numpy(),
-            table[f_col].to_numpy(),
-            soil,
-            mw,
-            table["hypocentral_distance_km"].to_numpy(),
-            layer_depth=layer_depth,
-            immersed_fraction=immersed_fraction,
-            rho_b=rho_b,
-            threshold=threshold,
-        )
-        table["gamma_geomean"] = table["pga_geomean_m_s2"] / G
-        for k, v in checks.items():
-            table[k] = v
-        sink = sinking_columns(
-            checks["gamma"],
-            checks["gamma_l"],
-            table[f_col].to_numpy(),
-            table["significant_duration_s"].to_numpy(),
-            soil,
-        )
-        for k, v in sink.items():
-            table[k] = v
-        table["sinking_model"] = theory.DEM_RELAXATION.name
-        table["soil"] = soil.name
-        table["theory_frequency"] = frequency
-        first = [c for c in RECORD_COLUMNS if c in table.columns]
-        last = [c for c in EVIDENCE_COLUMNS if c in table.columns]
-        middle = [c for c in table.columns if c not in first and c not in last]
-        table = table[first + middle + last]
-    else:
-        table = pd.DataFrame(columns=RECORD_COLUMNS)
-    report = pd.DataFrame(
-        [vars(p) for p in problems], columns=["path", "status", "reason", "trace_id"]
+    if not len(table):
+        return pd.DataFrame(columns=RECORD_COLUMNS)
+    f_col = "dominant_frequency_hz" if opts.frequency == "peak" else "mean_frequency_hz"
+    usable = np.array([_usable_as_mw(t) for t in table["magnitude_type"]], dtype=bool)
+    mw = np.where(usable, table["magnitude"], np.nan)
+    table["magnitude_assumed_mw"] = (
+        usable
+        & (table["magnitude_type"] == "").to_numpy()
+        & (np.isfinite(table["magnitude"].to_numpy()))
     )
-    return BatchResult(table, pd.DataFrame(comp_rows), report, len(files) + len(skipped))
+    checks = compare_with_theory(
+        table["pga_m_s2"].to_numpy(),
+        table["pgv_m_s"].to_numpy(),
+        table[f_col].to_numpy(),
+        opts.soil,
+        mw,
+        table["hypocentral_distance_km"].to_numpy(),
+        layer_depth=opts.layer_depth,
+        immersed_fraction=opts.immersed_fraction,
+        rho_b=opts.rho_b,
+        threshold=opts.threshold,
+    )
+    table["gamma_geomean"] = table["pga_geomean_m_s2"] / G
+    for k, v in checks.items():
+        table[k] = v
+    sink = sinking_columns(
+        checks["gamma"],
+        checks["gamma_l"],
+        table[f_col].to_numpy(),
+        table["significant_duration_s"].to_numpy(),
+        opts.soil,
+    )
+    for k, v in sink.items():
+        table[k] = v
+    table["sinking_model"] = theory.DEM_RELAXATION.name
+    table["soil"] = opts.soil.name
+    table["theory_frequency"] = opts.frequency
+    first = [c for c in RECORD_COLUMNS if c in table.columns]
+    last = [c for c in EVIDENCE_COLUMNS if c in table.columns]
+    middle = [c for c in table.columns if c not in first and c not in last]
+    return table[first + middle + last]
 
 
 def write_csv(frame, path: str | Path) -> Path:

@@ -58,6 +58,7 @@ __all__ = [
     "component_metrics",
     "konno_ohmachi",
     "konno_ohmachi_binned",
+    "peak_frequency",
 ]
 
 #: Konno & Ohmachi (1998) smoothing bandwidth coefficient [-] (their recommended b = 40).
@@ -231,7 +232,7 @@ def konno_ohmachi_binned(
         return np.where(den > 0, num / den, np.nan)
 
 
-def _peak_frequency(smooth: NDArray[np.float64]) -> float:
+def peak_frequency(smooth: NDArray[np.float64]) -> float:
     """Frequency [Hz] of the maximum of a spectrum on :data:`LOG_GRID`, refined by the vertex of
     the parabola through the peak and its two neighbours (in log10 f; none at a band edge)."""
     k = int(np.nanargmax(smooth))
@@ -342,7 +343,7 @@ def component_metrics(
     if np.all(np.isnan(smooth)) or not np.nanmax(smooth) > 0:
         f_dom = np.nan
     else:
-        f_dom = _peak_frequency(smooth)
+        f_dom = peak_frequency(smooth)
     band = (fp >= RATHJE_BAND_HZ[0]) & (fp <= min(RATHJE_BAND_HZ[1], 0.5 / dt))
     c2 = fas[band] ** 2
     tm_num = float(np.sum(c2 / fp[band]))
