@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .. import seismic, theory
+from .._io import savefig_atomic
 
 __all__ = ["energy_magnitude_distance", "frequency_distance", "gamma_distance", "save"]
 
@@ -115,6 +116,4 @@ def energy_magnitude_distance(table, soils) -> Figure:
 
 def save(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     """Save a figure atomically (temporary file in the same folder, then ``os.replace``)."""
-    from seisliq._io import savefig_atomic
-
     return savefig_atomic(fig, path, dpi=dpi)

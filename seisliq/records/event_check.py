@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..events import match_event
 from ..geo import epicentral_km
 
 __all__ = [
@@ -203,8 +204,6 @@ def assign_event(record, events: list, header_event=None) -> None:
     pass the same check. An event that fails is listed in ``rejected_events`` with the reason,
     and nothing is computed against it.
     """
-    from ..events import match_event
-
     comps = record.components
     coords = record.station_coords
     start = min(c.starttime for c in comps)

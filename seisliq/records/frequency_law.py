@@ -32,11 +32,18 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import linprog
+
+from .._io import atomic_write
+from ..materials import get_soil
+from ..seismic import dominant_frequency
+from .batch import process_records
 
 __all__ = [
     "FrequencyLawFit",
@@ -105,8 +112,6 @@ def _design(d: pd.DataFrame, magnitude: bool) -> np.ndarray:
 def _solve(x: np.ndarray, y: np.ndarray, quantile: float | None) -> np.ndarray:
     if quantile is None:
         return np.linalg.lstsq(x, y, rcond=None)[0]
-    from scipy.optimize import linprog
-
     # min sum(q u+ + (1-q) u-) s.t. X beta + u+ - u- = y, u >= 0 (beta free)
     n, k = x.shape
     cost = np.concatenate([np.zeros(k), np.full(n, quantile), np.full(n, 1.0 - quantile)])
@@ -119,8 +124,6 @@ def _solve(x: np.ndarray, y: np.ndarray, quantile: float | None) -> np.ndarray:
 
 
 def _eq7_log10(d: pd.DataFrame) -> np.ndarray:
-    from ..seismic import dominant_frequency
-
     r = d["hypocentral_distance_km"].to_numpy(float)
     return np.log10(dominant_frequency(np.minimum(r, 999.0)))
 
@@ -246,7 +249,6 @@ def fit_frequency_law(
 def write_law(fit: FrequencyLawFit, path: str | Path, command: str = "") -> Path:
     """Write a fit as the TOML file :func:`seisliq.seismic.records_frequency_law` reads
     (atomically)."""
-    from .._io import atomic_write
 
     def num(v: float) -> str:
         return repr(float(v))
@@ -286,11 +288,6 @@ def write_law(fit: FrequencyLawFit, path: str | Path, command: str = "") -> Path
 
 def main(argv: list[str] | None = None) -> int:
     """Refit the records law on record folders and write its TOML file."""
-    import warnings
-
-    from ..materials import get_soil
-    from . import process_records
-
     p = argparse.ArgumentParser(prog="python -m seisliq.records.frequency_law")
     p.add_argument("folders", nargs="+")
     p.add_argument("-o", "--output", required=True)
