@@ -310,3 +310,47 @@ def cwb_text(
         f"{k / rate:10.3f}" + "".join(f"{v:10.3f}" for v in row) for k, row in enumerate(rows)
     ]
     return "\n".join(lines) + "\n"
+
+
+#: the sampling-interval lines of GeoNet V1A files as the format's versions write them
+#: (``{dt}`` is the interval in seconds): V1A, and variants of wording, spacing, case and unit
+GEONET_V1A_INTERVAL_LINES = {
+    "v1a": "Raw readings in units of 1.00 mm/s/s  at intervals of {dt:.3f} s",
+    "sec": "Raw readings in units of 1.00 mm/s/s at intervals of {dt:.3f} sec",
+    "ms": "RAW READINGS IN UNITS OF 1.00 MM/S/S AT INTERVALS OF {ms:g} MS",
+    "cm": "Raw readings in units of 0.10 cm/s/s   at   intervals  of  {dt:.4f} seconds",
+    "v2a wording": "Uncorrected data at {dt:.3f} sec intervals",
+    "no interval": "Raw readings in units of 1.00 mm/s/s",
+}
+
+
+def geonet_v1a_from_v2a(v2a: str, variant: str = "v1a", extra_text_line: bool = False) -> str:
+    """A GeoNet V1A (uncorrected) file made from a V2A (corrected) one, as the format's V1A
+    files differ: ``Uncorrected accelerogram`` on line 1, line 11 the readings' unit and the
+    interval (:data:`GEONET_V1A_INTERVAL_LINES`; ``no interval`` leaves only real 26), line 12
+    ``Data is unfiltered``, ``Acceleration: Peak`` (capital P, ``RMS``), velocity and
+    displacement ``unevaluated``, integers 35-36 (their sample counts) 0 and their blocks
+    gone. The acceleration samples are those of the V2A file. ``extra_text_line`` adds a 17th
+    text line (a comment) before the integers."""
+    lines = v2a.split("\n")
+    out, i = [], 0
+    while i < len(lines) and lines[i].strip():
+        text = lines[i : i + 16]
+        ints = lines[i + 16 : i + 20]
+        reals = lines[i + 20 : i + 26]
+        counts = [int(ints[3][k : k + 8]) for k in range(0, 80, 8)]
+        dt = float(reals[2][40:48])
+        n_acc, n_vel, n_dis = counts[3], counts[4], counts[5]
+        acc = lines[i + 26 : i + 26 + -(-n_acc // 10)]
+        text[0] = text[0].replace("Corrected", "Uncorrected")
+        text[10] = GEONET_V1A_INTERVAL_LINES[variant].format(dt=dt, ms=dt * 1000)
+        text[11] = "Data is unfiltered"
+        text[13] = text[13].replace("peak", "Peak").replace("rms", "RMS")
+        text[14], text[15] = "Velocity record unevaluated", "Displacement record unevaluated"
+        if extra_text_line:
+            text.append("Comment: test file made from a V2A file")
+        counts[4] = counts[5] = 0
+        ints[3] = "".join(f"{c:8d}" for c in counts)
+        out += [*text, *ints, *reals, *acc]
+        i += 26 + sum(-(-n // 10) for n in (n_acc, n_vel, n_dis))
+    return "\n".join(out) + "\n"

@@ -12,7 +12,8 @@ channel where channels end with ``/&``). Then:
 * a mutated file -- cut at any byte, blank lines inserted anywhere, a byte replaced -- gives a
   Stream or one FormatError/NotATimeSeries whose message is one line, never another
   exception; a file that was cut or had blank lines inserted and still gives a Stream without a
-  "file cut short" note has the samples of the intact file (no silent loss).
+  "file cut short" or "part of the file not read" note has the samples of the intact file (no
+  silent loss).
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from records_templates import (
 
 from seisliq.records import readers
 from seisliq.records.readers import FormatError
-from seisliq.records.readers._common import CUT_NOTE
+from seisliq.records.readers._common import CUT_NOTE, PART_NOTE
 
 PROPERTY = settings(
     max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -139,7 +140,10 @@ def _outcome(workdir, fmt: str, data: bytes):
 
 
 def _cut_noted(stream) -> bool:
-    return any(n.startswith(CUT_NOTE) for tr in stream for n in tr.stats.seisliq.notes)
+    """Whether the stream says what it lost: a "file cut short" note, or (readers that keep
+    the readable parts of a file) a "part of the file not read" note naming the part."""
+    marks = (CUT_NOTE, PART_NOTE)
+    return any(n.startswith(marks) for tr in stream for n in tr.stats.seisliq.notes)
 
 
 # ---------------------------------------------------------------------- validity-preserving

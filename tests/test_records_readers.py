@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from records_templates import GEONET_V1A_INTERVAL_LINES, geonet_v1a_from_v2a
 
 from seisliq.materials import get_soil
 from seisliq.records import process_records, read_folder, readers
@@ -31,6 +32,7 @@ from seisliq.records.event_check import (
     lag_window,
 )
 from seisliq.records.readers._common import (
+    PART_NOTE,
     STANDARD_GRAVITY,
     FormatError,
     fixed_width,
@@ -512,7 +514,15 @@ def test_truncated_and_garbled_files_are_reported(world, tmp_path, fmt):
     used = {p.split("/")[-2] for cell in result.records["path"] for p in cell.split(";")}
     for name in bad:
         text = " ".join(reasons.get(name, []))
-        if name in used:  # a complete acceleration before the cut: read, and flagged
+        comps = result.components
+        notes = (
+            " ".join(comps.loc[comps["path"].str.contains(f"/{name}/"), "notes"])
+            if len(comps)
+            else ""
+        )
+        if name in used and PART_NOTE in notes:  # a channel garbled, the others read: noted
+            assert f"{PART_NOTE}: channel 1 of" in notes, (name, notes)
+        elif name in used:  # a complete acceleration before the cut: read, and flagged
             assert statuses[name] == {"flagged"}, (name, text)
             assert "file cut short" in text, (name, text)
         else:
@@ -520,3 +530,150 @@ def test_truncated_and_garbled_files_are_reported(world, tmp_path, fmt):
             assert f"as {fmt}:" in text or "format unknown" in text or "look like" in text
     assert "cut short" in " ".join(reasons["truncated"])
     assert "cut short" in " ".join(reasons["header_only"])
+
+
+# ------------------------------------------------ header variants of other events' files
+# The other events' files of issue 26 are not in ../shared: each variant below is a shared
+# sample mutated the way those files differ from it (the format descriptions allow it).
+GEONET_V2A = "geonet_nz2018p115908/20180212_211557_WPWS_20.V2A"
+
+
+def _text(world, name: str) -> str:
+    return (world / name).read_bytes().decode("latin-1").replace("\r\n", "\n")
+
+
+def _stream_of(tmp_path, name: str, text: str):
+    path = tmp_path / name
+    path.write_bytes(text.encode("latin-1"))
+    return readers.read(path)
+
+
+@pytest.mark.parametrize("extra_line", [False, True], ids=["16 text lines", "17 text lines"])
+@pytest.mark.parametrize("variant", list(GEONET_V1A_INTERVAL_LINES))
+def test_geonet_v1a_variants_read_like_the_v2a_they_are_made_of(
+    world, tmp_path, variant, extra_line
+):
+    # V1A: "Raw readings in units of 1.00 mm/s/s  at intervals of 0.020 s" -- the reader of
+    # the V2A phrase "data at 0.020 sec intervals" refused it; units of a reading and an
+    # interval in s, sec, seconds or ms, any case; without the phrase the interval is real 26
+    v2a = readers.read(world / GEONET_V2A)
+    v1a = _stream_of(
+        tmp_path, "x.V1A", geonet_v1a_from_v2a(_text(world, GEONET_V2A), variant, extra_line)
+    )
+    assert [tr.id for tr in v1a] == ["NZ.WPWS..BN1", "NZ.WPWS..BN2", "NZ.WPWS..BNZ"]
+    for a, b in zip(v1a, v2a, strict=True):
+        assert a.stats.delta == b.stats.delta == 0.02
+        assert a.stats.starttime == b.stats.starttime
+        assert_allclose(a.data, b.data, rtol=1e-12, atol=0)
+        assert a.stats.seisliq.processing == "uncorrected"
+        assert a.stats.seisliq.header_peak == pytest.approx(b.stats.seisliq.header_peak)
+    assert v1a[0].stats.seisliq.header_peak == pytest.approx(0.0416)  # "Peak -41.6 mm/s/s"
+
+
+def test_geonet_reading_unit_scales_the_samples(world, tmp_path):
+    text = geonet_v1a_from_v2a(_text(world, GEONET_V2A)).replace("units of 1.00", "units of 0.50")
+    v2a, half = readers.read(world / GEONET_V2A), _stream_of(tmp_path, "h.V1A", text)
+    assert_allclose(half[0].data, 0.5 * v2a[0].data, rtol=1e-12)
+    assert half[0].stats.seisliq.scale == "0.50 mm/s2 a reading x 0.001"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("at intervals of 0.020 s", "at intervals of 0.010 s", "real 26 (0.02 s) disagree"),
+        ("units of 1.00 mm/s/s", "units of 1.00 furlong/s/s", "unit 'furlong/s/s' not known"),
+    ],
+)
+def test_geonet_v1a_inconsistent_header_is_refused(world, tmp_path, old, new, message):
+    text = geonet_v1a_from_v2a(_text(world, GEONET_V2A)).replace(old, new, 1)
+    with pytest.raises(FormatError, match=re.escape(message)):
+        _stream_of(tmp_path, "bad.V1A", text)
+
+
+def test_geonet_without_any_interval_is_refused(world, tmp_path):
+    text = geonet_v1a_from_v2a(_text(world, GEONET_V2A), "no interval")
+    text = text.replace("  0.0050  0.0200", "  0.0050  0.0000", 1)  # real 26 of component 1
+    with pytest.raises(FormatError, match="component 1: no sampling interval"):
+        _stream_of(tmp_path, "none.V1A", text)
+
+
+RENADIC_ALTO = "renadic_usp000h401/altohospicio0911131.v1"  # CHAN 1: EW, 2: NS, 3: V
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"CHAN  1: EW": "CHAN 1 : E-W", "CHAN  2: NS": "CHAN 2: N-S", "CHAN  3: V": "CHAN 3: UP"},
+        {
+            "CHAN  1: EW": "CHANNEL 1: 090",
+            "CHAN  2: NS": "CHANNEL 2: 360",
+            "CHAN  3: V": "CHANNEL 3: Z",
+        },
+        {
+            "CHAN  1: EW": "chan.1: N90E",
+            "CHAN  2: NS": "Chan 2: n00e",
+            "CHAN  3: V": "CHAN 3: VERT",
+        },
+        {"CHAN  1: EW": "CHAN 1: E", "CHAN  2: NS": "CHAN 2: N/S", "CHAN  3: V": "CHAN  3: UD"},
+    ],
+    ids=["dash", "azimuth", "bearing", "letters"],
+)
+def test_renadic_channel_line_variants_give_the_same_record(world, tmp_path, changes):
+    text = _text(world, RENADIC_ALTO)
+    for old, new in changes.items():
+        assert text.count(old) == 1
+        text = text.replace(old, new)
+    ref, got = readers.read(world / RENADIC_ALTO), _stream_of(tmp_path, "v.v1", text)
+    assert (
+        [tr.id for tr in got] == [tr.id for tr in ref] == [".673..HNE", ".673..HNN", ".673..HNZ"]
+    )
+    assert all(np.array_equal(a.data, b.data) for a, b in zip(got, ref, strict=True))
+
+
+def test_renadic_unknown_component_is_one_reason(world, tmp_path):
+    text = _text(world, RENADIC_ALTO)
+    for n in (1, 2, 3):  # every channel unreadable: the file is refused with the first reason
+        text = re.sub(rf"CHAN  {n}: \w+", f"CHAN {n}: XY", text)
+    with pytest.raises(FormatError, match=r"channel 1: component 'XY' of 'CHAN 1' is not NS"):
+        _stream_of(tmp_path, "xy.v1", text)
+
+
+def _two_records(text: str, renumber: bool) -> str:
+    """A file of two records: a second trigger (channels 1-3 again) or a second instrument
+    with the same codes (channels 4-6), the station lines unchanged (clock not set)."""
+    second = text
+    if renumber:
+        for n in (1, 2, 3):
+            second = re.sub(rf"CHAN  {n}:", f"CHAN  {n + 3}:", second)
+    return text.rstrip("\n") + "\n" + second
+
+
+@pytest.mark.parametrize("renumber", [False, True], ids=["second trigger", "second instrument"])
+def test_renadic_file_of_two_records_gives_two_records(world, tmp_path, renumber):
+    # once all three components of the second record were refused as "duplicate component"
+    (tmp_path / "two").mkdir()
+    path = tmp_path / "two" / "two.v1"
+    path.write_bytes(_two_records(_text(world, RENADIC_ALTO), renumber).encode("latin-1"))
+    stream = readers.read(path)
+    assert [tr.id for tr in stream] == [
+        ".673.00.HNE",
+        ".673.00.HNN",
+        ".673.00.HNZ",
+        ".673.01.HNE",
+        ".673.01.HNN",
+        ".673.01.HNZ",
+    ]
+    assert "record 2 of the 2 in the file (location code 01)" in stream[3].stats.seisliq.notes
+    records, problems = read_folder([path])
+    assert problems == []
+    assert sorted(c.location for r in records for c in r.components) == ["00"] * 3 + ["01"] * 3
+
+
+def test_renadic_unreadable_channel_is_noted_not_dropped(world, tmp_path):
+    text = _text(world, RENADIC_ALTO)
+    k = [m.start() for m in re.finditer("NO. OF POINTS =", text)][1]  # channel 2's count
+    text = text[:k] + "NO. OF PINTS =" + text[k + len("NO. OF POINTS =") :]
+    stream = _stream_of(tmp_path, "part.v1", text)
+    assert [tr.id for tr in stream] == [".673..HNE", ".673..HNZ"]
+    note = f"{PART_NOTE}: channel 2 of 3: RENADIC channel 2: no 'NO. OF POINTS' in the header"
+    assert all(note in tr.stats.seisliq.notes for tr in stream)

@@ -29,7 +29,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CUT_NOTE",
+    "LAST_NUMBER_PEERS",
     "MAX_TEXT_BYTES",
+    "PART_NOTE",
     "PROCESSING_STAGES",
     "SAMPLING_RATE_RANGE_HZ",
     "STANDARD_GRAVITY",
@@ -74,6 +76,10 @@ ACCELERATION_UNITS = {
 
 #: Start of the note of a trace read from a file whose end is missing (the record is flagged).
 CUT_NOTE = "file cut short"
+#: Start of the note, on every trace a file gives, of a part of that file (a channel, a
+#: record) that could not be read: the note names the part and says why. A part is never
+#: dropped without one.
+PART_NOTE = "part of the file not read"
 
 
 #: Sampling rates accepted from a header [Hz]: strong-motion instruments record at 20 to 1000

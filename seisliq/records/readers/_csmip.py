@@ -17,7 +17,7 @@ import re
 
 import numpy as np
 
-from ._common import CUT_NOTE, FormatError, fixed_width
+from ._common import CUT_NOTE, PART_NOTE, FormatError, fixed_width
 
 #: Two-digit years at or above this are 19xx, below 20xx (no accelerogram predates 1930,
 #: and the format's two-digit years end before 2070).
@@ -51,28 +51,44 @@ def split_channels(lines: list[str], what: str) -> tuple[list[list[str]], bool]:
     return blocks, complete
 
 
-def read_channels(lines: list[str], what: str, read_one) -> list:
+def read_channels(lines: list[str], what: str, read_one, *, keep_readable: bool = False) -> list:
     """``read_one(block, number)`` for each channel of the file; a FormatError in a last
     channel without its ``/&`` line says the file is cut short, and a last channel read
-    without it gets a :data:`CUT_NOTE` note (its record is flagged)."""
+    without it gets a :data:`CUT_NOTE` note (its record is flagged).
+
+    With ``keep_readable``, a channel that cannot be read does not stop the file: the others
+    are returned, each with a :data:`PART_NOTE` note naming the channel and the reason (a
+    :data:`CUT_NOTE` one when it is the cut last channel); FormatError only when no channel
+    can be read (its reason that of the first channel).
+    """
     blocks, complete = split_channels(lines, what)
-    traces = []
+    traces, failed = [], []
     for number, block in enumerate(blocks, start=1):
         last = number == len(blocks)
         try:
             tr = read_one(block, number)
         except FormatError as exc:
+            reason = str(exc)
             if last and not complete:
-                raise FormatError(
-                    f"{exc}; the file ends without this channel's '/&' end line: cut short"
-                ) from None
-            raise
+                reason = f"{reason}; the file ends without this channel's '/&' end line: cut short"
+            if not keep_readable:
+                raise FormatError(reason) from None
+            failed.append((number, last and not complete, reason))
+            continue
         if last and not complete:
             tr.stats.seisliq.notes.append(
                 f"{CUT_NOTE}: no '/&' end line after channel {number} (the samples of this "
                 "channel are complete, what followed them is lost)"
             )
         traces.append(tr)
+    if failed and not traces:
+        raise FormatError(
+            failed[0][2] + (f" (and {len(failed) - 1} more channels)" if len(failed) > 1 else "")
+        )
+    for number, cut, reason in failed:
+        note = f"{CUT_NOTE if cut else PART_NOTE}: channel {number} of {len(blocks)}: {reason}"
+        for tr in traces:
+            tr.stats.seisliq.notes.append(note)
     return traces
 
 

@@ -44,12 +44,45 @@ TEXT_LINES = 16
 #: Components of a GeoNet file (three orthogonal directions)
 COMPONENTS = 3
 
-_FIRST = re.compile(r"^\s*(Corrected|Uncorrected) accelerogram\b", re.I)
+_FIRST = re.compile(r"^\s*(Corrected|Uncorrected)\s+accelerogram\b", re.I)
 _SITE = re.compile(
-    r"^Site\s+(\S+)\s+(\d+)\s+(\d+)\s+(\d+)\s*([NS])\s+(\d+)\s+(\d+)\s+(\d+)\s*([EW])", re.I
+    r"^\s*Site\s+(\S+)\s+(\d+)\s+(\d+)\s+(\d+)\s*([NS])\s+(\d+)\s+(\d+)\s+(\d+)\s*([EW])", re.I
 )
-_INTERVAL = re.compile(r"data at\s+([\d.]+)\s*sec intervals", re.I)
-_COMPONENT = re.compile(r"^\s*Component\s+(UP|DOWN|[NS]\s*\d+\s*[EW]|\d+)", re.I)
+#: Most text lines before the integer block (the format writes 16; a line more or less is
+#: accepted: the block is found by its shape, ten I8 integers)
+MAX_TEXT_LINES = 24
+_INT_ROW = re.compile(r"^(\s*[-+]?\d+){10}\s*$")
+#: A time step and its unit as written: ``0.020 sec``, ``0.005 s``, ``5 ms``, ``0.01 seconds``
+_STEP = r"([\d.]+(?:[eE][-+]?\d+)?)\s*(ms|msec|millisec\w*|s|sec|secs|second|seconds)\b\.?"
+#: the sampling-interval phrasings of the format's versions: ``... data at 0.020 sec
+#: intervals`` (V2A), ``... at intervals of 0.005 s`` (V1A), ``sample interval: 0.005 s``
+_INTERVALS = (
+    re.compile(r"\bat\s+" + _STEP + r"\s*intervals?\b", re.I),
+    re.compile(r"\bintervals?\s+of\s+" + _STEP, re.I),
+    re.compile(r"\b(?:sampl\w*\s+)?interval\s*[:=]?\s*" + _STEP, re.I),
+)
+#: ``Raw readings in units of 1.00 mm/s/s`` (V1A): the value of one unit of the data
+_READING_UNIT = re.compile(r"\bunits?\s+of\s+([\d.]+(?:[eE][-+]?\d+)?)\s*([a-z/0-9*^]+)", re.I)
+_COMPONENT = re.compile(r"^\s*Component\s+(UP|DOWN|[NS]\s*\d+(?:\.\d+)?\s*[EW]|\d+)", re.I)
+_PEAK = re.compile(r"Acceleration\s*:\s*peak\s+([-+]?\d*\.?\d+)\s*([a-z/0-9*^]+)", re.I)
+#: Acceleration units as the headers write them, to the keys of ACCELERATION_UNITS
+_UNIT_NAMES = {
+    "mm/s/s": "mm/s2",
+    "mm/s2": "mm/s2",
+    "mm/s**2": "mm/s2",
+    "mm/s^2": "mm/s2",
+    "mm/sec/sec": "mm/s2",
+    "cm/s/s": "cm/s2",
+    "cm/s2": "cm/s2",
+    "cm/s**2": "cm/s2",
+    "cm/s^2": "cm/s2",
+    "gal": "gal",
+    "m/s/s": "m/s2",
+    "m/s2": "m/s2",
+    "g": "g",
+}
+#: Largest relative difference between the stated intervals (text and real 26) [-]
+INTERVAL_RTOL = 1e-3
 
 
 def sniff(head: bytes) -> bool:
@@ -79,26 +112,58 @@ def read(path: str | Path) -> Stream:
     return Stream(traces)
 
 
-def _component(lines: list[str], start: int, number: int):
-    from obspy import UTCDateTime
+def _unit(text: str, what: str) -> str:
+    key = _UNIT_NAMES.get(text.strip().lower().rstrip(".,"))
+    if key is None:
+        raise FormatError(f"{what}: acceleration unit {text!r} not known")
+    return key
 
-    from .usc import compass_azimuth
 
-    what = f"GeoNet component {number}"
-    text = lines[start : start + TEXT_LINES]
-    if len(text) < TEXT_LINES or not _FIRST.match(text[0]):
-        raise FormatError(f"{what}: 16-line text header expected at line {start + 1}")
-    corrected = text[0].strip().lower().startswith("corrected")
-    ints, _ = fixed_width(lines[start + TEXT_LINES :], 40, 8, 10, f"{what} integers")
-    _, _ = fixed_width(lines[start + TEXT_LINES + 4 :], 60, 8, 10, f"{what} reals")
-    k = start + TEXT_LINES + 10
-    npts = int(ints[33])
+def _seconds(value: str, unit: str) -> float:
+    return float(value) * (1e-3 if unit.lower().startswith("m") else 1.0)
+
+
+def _interval(text: list[str], reals, what: str) -> float:
+    """The sampling interval [s]: the text's phrase, else real 26 (line 23, field 6)."""
+    joined = "\n".join(text)
+    m = next((m for m in (r.search(joined) for r in _INTERVALS) if m), None)
+    stated = reals[25] if math.isfinite(reals[25]) and reals[25] > 0 else None
+    if m is None:
+        if stated is None:
+            raise FormatError(
+                f"{what}: no sampling interval (no '... at <dt> s intervals' line, real 26 "
+                f"is {reals[25]:g})"
+            )
+        return float(stated)
+    delta = _seconds(m.group(1), m.group(2))
+    if stated is not None and abs(stated - delta) > INTERVAL_RTOL * delta:
+        raise FormatError(
+            f"{what}: the text's interval {delta:g} s and real 26 ({stated:g} s) disagree"
+        )
+    return delta
+
+
+def _text_header(lines: list[str], start: int, what: str) -> list[str]:
+    """The text lines of a component: from its first line to the first row of ten integers."""
+    if not _FIRST.match(lines[start]):
+        raise FormatError(
+            f"{what}: 'Corrected/Uncorrected accelerogram' expected at line {start + 1}"
+        )
+    for k in range(start + 1, min(start + MAX_TEXT_LINES + 1, len(lines))):
+        if _INT_ROW.match(lines[k]):
+            return lines[start:k]
+    raise FormatError(
+        f"{what}: no integer header after the text lines at line {start + 1} (cut short?)"
+    )
+
+
+def _samples(lines, k: int, ints, corrected: bool, what: str):
+    """(acceleration as written, stated count, index after the component, notes)."""
+    npts = int(ints[33]) if ints[33] > 0 else int(ints[30])  # V1A: digitised samples
     if not 1 < npts <= 10_000_000:
-        raise FormatError(f"{what}: {npts} acceleration samples stated")
-    n_lines = -(-npts // 10)
-    acc, _ = fixed_width(lines[k:], npts, 8, 10, f"{what} acceleration")
-    end = k + n_lines
-    notes: list[str] = []
+        raise FormatError(f"{what}: {npts} acceleration samples stated (integers 31 and 34)")
+    acc, used = fixed_width(lines[k:], npts, 8, 10, f"{what} acceleration")
+    end, notes = k + used, []
     if corrected:  # velocity and displacement follow, at their own stated counts
         for count, name in ((int(ints[34]), "velocity"), (int(ints[35]), "displacement")):
             if count <= 0:
@@ -107,39 +172,39 @@ def _component(lines: list[str], start: int, number: int):
                 fixed_width(lines[end:], count, 8, 10, f"{what} {name}")
             except FormatError as exc:
                 notes.append(f"{CUT_NOTE} or garbled after the acceleration: {exc}")
-                end = len(lines)
-                break
+                return acc, npts, len(lines), notes
             end += -(-count // 10)
-    m = _INTERVAL.search("\n".join(text))
-    if m is None:
-        raise FormatError(f"{what}: no '... data at <dt> sec intervals' line")
-    delta = float(m.group(1))
+    return acc, npts, end, notes
 
-    site = _SITE.match(text[1])
-    if site is None:
-        raise FormatError(f"{what}: line 2 is not 'Site <code> dd mm ssS ddd mm ssE'")
-    v = [float(x) for x in site.group(2, 3, 4, 6, 7, 8)]
-    coords = (dms(*v[:3], site.group(5)), dms(*v[3:], site.group(9)), math.nan)
+
+def _orientation(text: list[str], ints, what: str) -> tuple[float | None, bool]:
+    from .usc import compass_azimuth
+
     comp = next((c for c in (_COMPONENT.match(line) for line in text) if c), None)
     if comp is None:
         raise FormatError(f"{what}: no 'Component <bearing>' line")
-    word = comp.group(1).upper()
-    vertical = word in ("UP", "DOWN")
-    azimuth = None
-    if not vertical:
-        azimuth = float(word) % 360 if word.isdigit() else compass_azimuth(word)
-        if math.isfinite(ints[27]) and abs(((ints[27] - azimuth) + 180) % 360 - 180) > 0.5:
-            raise FormatError(
-                f"{what}: component {word} and integer 28 ({int(ints[27])} deg) disagree"
-            )
+    word = re.sub(r"\s+", "", comp.group(1).upper())
+    if word in ("UP", "DOWN"):
+        return None, True
+    azimuth = float(word) % 360 if word.isdigit() else compass_azimuth(word)
+    if math.isfinite(ints[27]) and abs(((ints[27] - azimuth) + 180) % 360 - 180) > 0.5:
+        raise FormatError(
+            f"{what}: component {word} and integer 28 ({int(ints[27])} deg) disagree"
+        )
+    return azimuth, False
+
+
+def _times(ints, notes: list[str]):
+    """(record start, origin) from the integers; None where they are not a time."""
+    from obspy import UTCDateTime
+
     try:
-        start_time = (
+        start = (
             UTCDateTime(int(ints[8]), int(ints[9]), int(ints[18]), int(ints[19]), int(ints[38]))
             + ints[39] / 1000.0
         )
-        known = True
     except (ValueError, OverflowError):
-        start_time, known = None, False
+        start = None
         notes.append("record start time in integers 9, 10, 19, 20, 39, 40 is invalid")
     try:
         origin = (
@@ -148,7 +213,40 @@ def _component(lines: list[str], start: int, number: int):
         )
     except (ValueError, OverflowError):
         origin = None
-    mag = re.search(r"\bM\s+(\d+(?:\.\d+)?)\s*$", text[8].rstrip())
+    return start, origin
+
+
+def _scale(text: list[str], what: str) -> tuple[float, str]:
+    """Factor from the data as written to m s-2, and how: mm/s2 unless the text says the unit
+    of a reading (V1A ``Raw readings in units of 1.00 mm/s/s``)."""
+    m = _READING_UNIT.search("\n".join(text))
+    if m is None:
+        return ACCELERATION_UNITS["mm/s2"], f"mm/s2 x {ACCELERATION_UNITS['mm/s2']:g}"
+    unit = _unit(m.group(2), f"{what} 'units of' line")
+    factor = float(m.group(1)) * ACCELERATION_UNITS[unit]
+    if not (math.isfinite(factor) and factor > 0):
+        raise FormatError(f"{what}: a reading's unit {m.group(0)!r} is not positive")
+    return factor, f"{m.group(1)} {unit} a reading x {ACCELERATION_UNITS[unit]:g}"
+
+
+def _component(lines: list[str], start: int, number: int):
+    what = f"GeoNet component {number}"
+    text = _text_header(lines, start, what)
+    corrected = text[0].strip().lower().startswith("corrected")
+    k = start + len(text)
+    ints, _ = fixed_width(lines[k:], 40, 8, 10, f"{what} integers")
+    reals, _ = fixed_width(lines[k + 4 :], 60, 8, 10, f"{what} reals")
+    acc, npts, end, notes = _samples(lines, k + 10, ints, corrected, what)
+    delta = _interval(text, reals, what)
+    site = next((m for m in (_SITE.match(line) for line in text[1:4]) if m), None)
+    if site is None:
+        raise FormatError(f"{what}: no 'Site <code> dd mm ssS ddd mm ssE' line")
+    v = [float(x) for x in site.group(2, 3, 4, 6, 7, 8)]
+    coords = (dms(*v[:3], site.group(5)), dms(*v[3:], site.group(9)), math.nan)
+    azimuth, vertical = _orientation(text, ints, what)
+    start_time, origin = _times(ints, notes)
+    epicentre = next((line for line in text if line.lstrip().lower().startswith("epicentre")), "")
+    mag = re.search(r"\bM[LlWw]?\s+(\d+(?:\.\d+)?)\s*$", epicentre.rstrip())
     event = event_dict(
         time=origin,
         latitude=-dms(ints[10], ints[11], ints[12]),  # the format's epicentre is S and E
@@ -156,8 +254,9 @@ def _component(lines: list[str], start: int, number: int):
         depth_km=float(ints[16]),
         magnitude=float(mag.group(1)) if mag else None,
     )
-    peak = re.search(r"Acceleration:\s*peak\s+([-+]?\d*\.?\d+)\s*mm/s/s", "\n".join(text), re.I)
-    factor = ACCELERATION_UNITS["mm/s2"]
+    factor, scale = _scale(text, what)
+    peak = _PEAK.search("\n".join(text))
+    peak_factor = ACCELERATION_UNITS[_unit(peak.group(2), f"{what} peak")] if peak else 0.0
     tr = make_trace(
         finite(acc, what) * factor,
         network=NETWORK,
@@ -169,14 +268,16 @@ def _component(lines: list[str], start: int, number: int):
         fmt=NAME,
         agency=AGENCY,
         processing="corrected" if corrected else "uncorrected",
-        scale=f"mm/s2 x {factor:g}",
-        header_peak=abs(float(peak.group(1))) * factor if peak else None,
-        header_peak_atol=half_unit(peak.group(1)) * factor if peak else 0.0,
+        scale=scale,
+        header_peak=abs(float(peak.group(1))) * peak_factor if peak else None,
+        header_peak_atol=half_unit(peak.group(1)) * peak_factor if peak else 0.0,
         header_peak_source="text 'Acceleration: peak'",
         coordinates=coords,
         header_event=event,
-        start_time_known=known,
-        start_time_source="integers 9, 10, 19, 20, 39, 40 (buffer start)" if known else "",
+        start_time_known=start_time is not None,
+        start_time_source="integers 9, 10, 19, 20, 39, 40 (buffer start)"
+        if start_time is not None
+        else "",
         azimuth=azimuth,
         notes=notes,
         extra={"stated_npts": npts},

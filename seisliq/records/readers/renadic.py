@@ -54,7 +54,17 @@ AGENCY = "RENADIC, Universidad de Chile"
 UNSET_CLOCK = "1980-01-01T00:00:00"
 
 _FIRST = re.compile(r"^\s*UNCORRECTED ACCELEROGRAM DATA", re.I)
-_CHAN = re.compile(r"CHAN\s+\d+\s*:\s*(NS|EW|V|L|T|UP)\b", re.I)
+#: ``CHAN  1: NS`` and the variants of other events' files: ``CHAN 1 : N-S``, ``CHAN.1: UP``,
+#: ``CHANNEL 4: N45E``, ``CHAN 2: 090``, ``CHAN 3: Z``
+_CHAN = re.compile(r"\bCHAN(?:NEL)?\s*\.?\s*(\d+)\s*[:.=\-]?\s*([A-Z0-9][A-Z0-9/\-+.]*)", re.I)
+#: component words (blanks, '-' and '/' removed) -> azimuth [deg] (None: vertical), or L / T
+_COMPONENTS = {
+    **dict.fromkeys(("NS", "SN", "N", "NORTH", "NZ"), 0.0),
+    **dict.fromkeys(("EW", "WE", "E", "EAST"), 90.0),
+    **dict.fromkeys(("V", "UP", "Z", "UD", "VERT", "VERTICAL", "DOWN"), None),
+    **dict.fromkeys(("L", "LONG", "LONGITUDINAL"), "L"),
+    **dict.fromkeys(("T", "TRAN", "TRANS", "TRANSVERSE"), "T"),
+}
 _TIME = re.compile(
     r"(\d{1,2})/(\d{1,2})/(\d{4})\s+(\d{1,2}):(\d{2}):(\d{1,2}(?:\.\d*)?)\s*(GMT|UTC|local)?",
     re.I,
@@ -85,7 +95,7 @@ def read(path: str | Path) -> Stream:
     from obspy import Stream
 
     lines = read_lines(path, NAME)
-    return Stream(read_channels(lines, NAME, _channel))
+    return Stream(_records(read_channels(lines, NAME, _channel, keep_readable=True)))
 
 
 def _channel(block: list[str], number: int):
@@ -129,12 +139,7 @@ def _channel(block: list[str], number: int):
         coords = (where[0], where[1], math.nan)
     else:
         notes.append("station position 0N 0E (not set): no coordinates")
-    chan = next((c for c in (_CHAN.search(line) for line in text) if c), None)
-    if chan is None:
-        raise FormatError(f"{what}: no 'CHAN n: NS|EW|V|L|T' line")
-    code = chan.group(1).upper()
-    vertical = code in ("V", "UP")
-    azimuth = {"NS": 0.0, "EW": 90.0}.get(code)
+    code, azimuth, vertical = _component(text, what)
     if code in ("L", "T"):
         notes.append(f"component {code}: horizontal of unstated azimuth")
         channel = f"{channel_code(1.0 / delta, 0.0, False)[:2]}{'1' if code == 'L' else '2'}"
@@ -164,8 +169,67 @@ def _channel(block: list[str], number: int):
         start_time_source="TRIGGER TIME" if start is not None else "",
         azimuth=azimuth,
         notes=notes,
-        extra={"stated_npts": npts},
+        extra={"stated_npts": npts, "record_key": _record_key(text)},
     )
+
+
+def _component(text: list[str], what: str) -> tuple[str, float | None, bool]:
+    """(code as read, azimuth [deg] or None, vertical) of the channel's ``CHAN n: ...`` line."""
+    from .usc import compass_azimuth
+
+    chan = next((c for c in (_CHAN.search(line) for line in text) if c), None)
+    if chan is None:
+        raise FormatError(f"{what}: no 'CHAN n: <component>' line (NS, EW, V, L, T or a bearing)")
+    word = re.sub(r"[\s/\-]", "", chan.group(2).upper()).rstrip(".")
+    if word in _COMPONENTS:
+        value = _COMPONENTS[word]
+        if value in ("L", "T"):
+            return value, None, False
+        return word, value, value is None
+    if re.fullmatch(r"\d{1,3}(?:\.\d+)?", word) and float(word) <= 360:
+        return word, float(word) % 360.0, False
+    try:
+        return word, compass_azimuth(word), False
+    except FormatError:
+        raise FormatError(
+            f"{what}: component {chan.group(2)!r} of 'CHAN {chan.group(1)}' is not NS, EW, V, "
+            "L, T, a bearing (N45E) or an azimuth"
+        ) from None
+
+
+def _record_key(text: list[str]) -> tuple[str, ...]:
+    """What one record's channels share: the station, recorder and trigger lines."""
+    marks = ("STATION NO", "S/N", "TRIGGER TIME")
+    return tuple(
+        " ".join(line.split()).upper()
+        for line in text
+        if any(m in line.upper() for m in marks) and "CHAN" not in line.upper()
+    )
+
+
+def _records(traces: list) -> list:
+    """Traces of a file split into records: a new record where the station, recorder or
+    trigger lines change or a component repeats (a second trigger, a second instrument with
+    the same channel codes); with more than one, each gets its location code (``00``, ``01``
+    ...) and a note, so that the records' ids differ."""
+    index, seen, key = [], set(), None
+    for tr in traces:
+        k = tr.stats.seisliq.pop("record_key")
+        if index and (k != key or tr.stats.channel in seen):
+            seen = set()
+            index.append(index[-1] + 1)
+        else:
+            index.append(index[-1] if index else 0)
+        seen.add(tr.stats.channel)
+        key = k
+    count = index[-1] + 1 if index else 0
+    if count > 1:
+        for tr, r in zip(traces, index, strict=True):
+            tr.stats.location = f"{r:02d}"
+            tr.stats.seisliq.notes.append(
+                f"record {r + 1} of the {count} in the file (location code {r:02d})"
+            )
+    return traces
 
 
 def _event(text: list[str]) -> dict | None:
