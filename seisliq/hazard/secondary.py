@@ -25,7 +25,7 @@ perils see it).
 
 The exceedance curve uses that every model's P(liq | IM) is non-decreasing in the shaking at a
 fixed magnitude: P(P_liq > p | r) = S_t(z*) with z* the ε where P crosses p, found by
-bisection (on 16 panels of z, then 40 halvings: z* to 1e-12); a model that decreases with ε
+bisection (on 16 panels of z, then 32 halvings: z* to 2e-10); a model that decreases with ε
 is refused. A non-Poisson rupture (occurrence probabilities p_k of k occurrences in T) counts
 -ln(Σ_k p_k (1 - P)^k) / T.
 
@@ -91,8 +91,8 @@ __all__ = [
 DEFAULT_P_LEVELS = (1e-4, 1e-3, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
 #: Panels of z before the bisection of the exceedance curve.
 EXCEEDANCE_PANELS = 16
-#: Halvings of the bisection: a panel of width 2 t / 16 down to 1e-12 in z.
-BISECTIONS = 40
+#: Halvings of the bisection: a panel of width 2 t / 16 (at most 1) down to 2e-10 in z.
+BISECTIONS = 32
 #: Largest decrease of P(liq) between panel edges that is taken as rounding (not a decrease).
 MONOTONE_TOLERANCE = 1e-12
 
@@ -147,17 +147,23 @@ def shaking_blocks(
     """
     from ..groundmotion.vectorized import vectorized_gmm_helpers
     from .contexts import point_source_contexts
-    from .integrate import (
-        _MINMAG,
-        _context_maker,
-        _gsim,
-        _sitecol,
-        _trt_magnitudes,
-        check_magnitudes,
-        integration_distances,
-        resolve_gmms,
-        split_sources,
-    )
+
+    try:  # the steps of the integral, public since issue 23 split integrate.py
+        from .reach import integration_distances
+        from .ruptures import context_maker, gsim, site_collection, split_sources, trt_magnitudes
+        from .settings import MINMAG, check_magnitudes, resolve_gmms
+    except ImportError:  # pragma: no cover - before that split: the same functions
+        from .integrate import _MINMAG as MINMAG
+        from .integrate import _context_maker as context_maker
+        from .integrate import _gsim as gsim
+        from .integrate import _sitecol as site_collection
+        from .integrate import _trt_magnitudes as trt_magnitudes
+        from .integrate import (
+            check_magnitudes,
+            integration_distances,
+            resolve_gmms,
+            split_sources,
+        )
 
     if settings.route != "gmm":
         raise ValueError("secondary hazard: route must be 'gmm' (a ground-motion model's PGA)")
@@ -175,13 +181,13 @@ def shaking_blocks(
     flat = dataclasses.replace(settings, prune=False)
     split = split_sources(model)
     distances = integration_distances(model, sub, flat, split=split)
-    lowest = _MINMAG if settings.minimum_magnitude is None else settings.minimum_magnitude
+    lowest = MINMAG if settings.minimum_magnitude is None else settings.minimum_magnitude
     psd = settings.pointsource_distance_km
     collapse = psd is not None and psd < settings.max_distance + 1000.0
     for trt, srcs in split.items():
         names = tuple(gmms[trt])
-        gsims = [_gsim(name) for name in names]
-        cm = _context_maker(trt, gsims, flat, distances[trt], False)
+        gsims = [gsim(name) for name in names]
+        cm = context_maker(trt, gsims, flat, distances[trt], False)
         cm_pgv = None
         if pgv:
             from openquake.hazardlib.contexts import ContextMaker
@@ -194,7 +200,7 @@ def shaking_blocks(
                         "liquefaction model needs: choose a GMM with PGV (gmm=)"
                     )
             cm_pgv = ContextMaker(trt, gsims, {"imtls": {"PGV": [1.0]}, "truncation_level": 99.0})
-        sitecol = _sitecol(sub, np.arange(idx.size), cm.REQUIRES_SITES_PARAMETERS)
+        sitecol = site_collection(sub, np.arange(idx.size), cm.REQUIRES_SITES_PARAMETERS)
         cm.fewsites = len(sitecol.complete) <= cm.max_sites_disagg
 
         def block(ctxs, trt=trt, cm=cm, cm_pgv=cm_pgv, names=names):
@@ -222,7 +228,7 @@ def shaking_blocks(
         buffer: dict = {}
         count = 0
         for src in srcs:
-            if _trt_magnitudes([src]).max() < lowest:
+            if trt_magnitudes([src]).max() < lowest:
                 continue
             tc = time.perf_counter()
             stats["sources"] += 1
@@ -673,6 +679,9 @@ def from_engine_job(job_ini: str | os.PathLike) -> EngineJob:
     from .sources import read_nrml
 
     os.environ.setdefault("OQ_DISTRIBUTE", "no")
+    from ..groundmotion.gmm import _hazardlib
+
+    _hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
     from openquake.commonlib import readinput
 
     job_ini = Path(job_ini)
@@ -746,7 +755,8 @@ def from_engine_job(job_ini: str | os.PathLike) -> EngineJob:
     minmag = minmag.get("default", 0) if isinstance(minmag, dict) else minmag
     settings = HazardSettings(
         gmm=gmms,
-        truncation_level=float(oq.truncation_level),
+        # the engine keeps truncation_level = 0 as 1e-9 (its medians): read back as 0
+        truncation_level=0.0 if oq.truncation_level <= 1e-9 else float(oq.truncation_level),
         maximum_distance_km=float(next(iter(maxd.values()))),
         investigation_time=float(oq.investigation_time),
         prune=False,

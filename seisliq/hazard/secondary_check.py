@@ -143,6 +143,9 @@ def engine_event_based(
     import tempfile
 
     from ..groundmotion.engine_check import _run, engine_session
+    from ..groundmotion.gmm import _hazardlib
+
+    _hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
 
     with tempfile.TemporaryDirectory(prefix="seisliq-eb-") as tmp:
         job = write_job(
