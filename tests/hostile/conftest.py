@@ -9,12 +9,29 @@ from pathlib import Path
 import pytest
 from hostile import TRIED
 
+#: counts of the pytest-xdist workers (tried, clean), gathered on the controller
+_WORKER_COUNTS: list[tuple[int, int]] = []
+
+
+def pytest_sessionfinish(session):  # a worker hands its count to the controller
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:
+        workeroutput["hostile_tried"] = (len(TRIED), sum(ok for _, ok in TRIED))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):  # the controller gathers them (pytest-xdist hook)
+    counts = getattr(node, "workeroutput", {}).get("hostile_tried")
+    if counts:
+        _WORKER_COUNTS.append(tuple(counts))
+
 
 def pytest_terminal_summary(terminalreporter):  # reporting only
-    if TRIED:
-        clean = sum(ok for _, ok in TRIED)
+    tried = len(TRIED) + sum(n for n, _ in _WORKER_COUNTS)
+    clean = sum(ok for _, ok in TRIED) + sum(c for _, c in _WORKER_COUNTS)
+    if tried:
         terminalreporter.write_line(
-            f"hostile inputs: {len(TRIED)} tried, {clean} ended cleanly "
+            f"hostile inputs: {tried} tried, {clean} ended cleanly "
             "(a result, or one line naming the input)"
         )
 
