@@ -464,7 +464,7 @@ def check_memory(scene: Scene, copies: int = 2) -> None:
     """Refuse, before any allocation, a scene whose preparation or run would need more memory
     than :func:`memory_budget`: a ValueError naming the scene key whose arrays take the most
     (:func:`memory_breakdown`), the estimate and its parts."""
-    from ..maps.budget import format_bytes
+    from ..grids.budget import format_bytes
 
     parts, budget = memory_breakdown(scene, copies), memory_budget()
     need = sum(parts.values())
