@@ -327,3 +327,24 @@ def test_column_order_grid_is_rejected(tmp_path, monkeypatch, fast):
     path.write_text(text.replace(body, "\n" + "\n".join(rows) + "\n"))
     with pytest.raises(ValueError, match="row order"):
         read_shakemap(path)
+
+
+def test_v4_grid_without_stdpga_maps_with_its_uncertainty_file(tmp_path):
+    # ShakeMap v4: grid.xml has no STDPGA, its uncertainty.xml has it; by path both were
+    # refused ("no field(s) ['STDPGA']") before the reader kept STDPGA only where present
+    grid = _tiny(tmp_path)
+    unc = tmp_path / "uncertainty.xml"
+    text = TINY.format(pga="%g", pgv="cm/s", a="10.0", v="40.0")
+    text = text.replace('name="PGA" units="%g"', 'name="STDPGA" units="ln(g)"')
+    text = text.replace('name="PGV" units="cm/s"', 'name="STDPGV" units="ln(cm/s)"')
+    for x in ("10.0", "20.0", "30.0", "40.0"):
+        text = text.replace(f" {x}", " 0.5")
+    unc.write_text(text)
+    ds = shakemap_map(grid, "clay", uncertainty_xml=unc)
+    p = ds["p_liquefaction"].values
+    assert np.isfinite(p).all()
+    assert_allclose(ds["pga_sigma_ln"].values, 0.5)
+    # the same map as from the grids read first (the path that worked before)
+    ref = shakemap_map(read_shakemap(grid), "clay", uncertainty_xml=read_shakemap(unc))
+    assert_array_equal(p, ref["p_liquefaction"].values)
+    assert 0.3 < p.min() < p.max() < 1.0  # 0.1-0.4 g against Γ_L = 0.1245 with σ_ln 0.5

@@ -376,6 +376,7 @@ def read_shakemap(
     fields: tuple[str, ...] | None = None,
     *,
     memory: int | None = None,
+    optional_fields: tuple[str, ...] = (),
 ) -> ShakeMapGrid:
     """Read a USGS ShakeMap ``grid.xml`` (v3.5 or v4) into SI.
 
@@ -386,6 +387,8 @@ def read_shakemap(
                             fields parse faster. LON/LAT come from the grid specification and
                             are checked against the file (every node without pyarrow; the
                             corner nodes and the first two nodes of two rows with it).
+    optional_fields : tuple of str  fields kept too when the file has them (a v4 grid.xml has
+                            no ``STDPGA``: its uncertainty.xml holds it)
     memory : int, optional  memory budget [bytes] (default
                             :func:`seisliq.grids.budget.default_budget`): a header whose parse
                             would need more (:func:`read_bytes_estimate`) is refused before
@@ -407,7 +410,7 @@ def read_shakemap(
     if start < 0 or end < start:
         raise ValueError(f"{path}: no <grid_data> block: not a ShakeMap grid.xml")
     root, event, spec, columns = _header(path, raw[:start] + raw[end + len(b"</grid_data>") :])
-    all_names, units, wanted = _field_names(path, columns, fields)
+    all_names, units, wanted = _field_names(path, columns, fields, optional_fields)
     nlon, nlat, lon_min, lon_max, lat_min, lat_max = _spec_numbers(path, spec)
     # the grid is regular: LON/LAT come from the specification, checked against the file
     usecols = [i for i, n in enumerate(all_names) if n in wanted and n not in ("LON", "LAT")]
@@ -465,7 +468,9 @@ def _header(path: Path, text: bytes):
     return root, event, spec, columns
 
 
-def _field_names(path: Path, columns: dict, fields: tuple[str, ...] | None):
+def _field_names(
+    path: Path, columns: dict, fields: tuple[str, ...] | None, optional: tuple[str, ...] = ()
+):
     """(the file's field names in column order, their units, the names to keep)."""
     all_names = [columns[k][0] for k in sorted(columns)]
     units = {columns[k][0]: columns[k][1] for k in sorted(columns)}
@@ -477,6 +482,7 @@ def _field_names(path: Path, columns: dict, fields: tuple[str, ...] | None):
             raise ValueError(f"{path}: no {needed} field")
     wanted = set(all_names) if fields is None else {f.upper() for f in fields} | {"LON", "LAT"}
     unknown = wanted - set(all_names)
+    wanted |= {f.upper() for f in optional} & set(all_names)
     if unknown:
         raise ValueError(f"{path}: no field(s) {sorted(unknown)}; the file has {all_names}")
     return all_names, units, wanted

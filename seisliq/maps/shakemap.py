@@ -248,7 +248,9 @@ def _shaking_grid(shakemap: ShakeMapGrid | str | os.PathLike, memory: int | None
     if isinstance(shakemap, ShakeMapGrid):
         sm = shakemap
     else:
-        sm = read_shakemap(shakemap, fields=("PGA", "PGV", "STDPGA"), memory=memory)
+        sm = read_shakemap(
+            shakemap, fields=("PGA", "PGV"), optional_fields=("STDPGA",), memory=memory
+        )
     missing = [f for f in ("PGA", "PGV") if f not in sm.fields]
     if missing:
         raise ValueError(f"{sm.name}: no {' and '.join(missing)} field: not a shaking grid")
