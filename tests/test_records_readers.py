@@ -677,3 +677,19 @@ def test_renadic_unreadable_channel_is_noted_not_dropped(world, tmp_path):
     assert [tr.id for tr in stream] == [".673..HNE", ".673..HNZ"]
     note = f"{PART_NOTE}: channel 2 of 3: RENADIC channel 2: no 'NO. OF POINTS' in the header"
     assert all(note in tr.stats.seisliq.notes for tr in stream)
+
+
+def test_renadic_recorders_cut_to_one_serial_stay_two_stations(world, tmp_path):
+    # the station line's S/N field cuts 4561 and 4562 to "456"; with clocks never set (1980)
+    # both records overlapped, and one file's components were refused as duplicates
+    text = _text(world, "renadic_usp000h401/cuya0911131.v1")
+    assert "S/N  456 (3" in text
+    assert "CUYA S/N 4561" in text
+    (tmp_path / "two").mkdir()
+    for name, serial in (("a.v1", "4561"), ("b.v1", "4562")):
+        (tmp_path / "two" / name).write_bytes(
+            text.replace("CUYA S/N 4561", f"CUYA S/N {serial}").encode("latin-1")
+        )
+    records, problems = read_folder(sorted((tmp_path / "two").iterdir()))
+    assert problems == []
+    assert sorted(r.components[0].station for r in records) == ["4561", "4562"]

@@ -14,7 +14,8 @@ seconds and g/10.
 
 Recorders whose clock or position was never set write ``1/1/1980 0:00:00`` and ``0.000N
 0.000E``: such a start time is unknown and such a position is missing. The station code is
-the recorder's serial number (the files name no station code).
+the recorder's serial number (the files name no station code) as the name line writes it
+(``CUYA S/N 4561``): the station line's field is narrower and cuts it (``S/N  456``).
 """
 
 from __future__ import annotations
@@ -130,9 +131,7 @@ def _channel(block: list[str], number: int):
         notes.append(f"no usable trigger time: {trigger_line.strip()[:60]!r}")
 
     station_line = next((line for line in text if "STATION NO" in line.upper()), "")
-    serial = re.search(r"S/N\s*(\w+)", station_line, re.I)
-    if serial is None:
-        raise FormatError(f"{what}: no recorder serial number (S/N) on the station line")
+    station = _serial(text, station_line, what, notes)
     where = lat_lon(station_line)
     coords = None
     if where and usable_position(where[0], where[1]):
@@ -151,7 +150,7 @@ def _channel(block: list[str], number: int):
     return make_trace(
         finite(data, what) * factor,
         network="",
-        station=serial.group(1),
+        station=station,
         location="",
         channel=channel,
         delta=delta,
@@ -171,6 +170,32 @@ def _channel(block: list[str], number: int):
         notes=notes,
         extra={"stated_npts": npts, "record_key": _record_key(text)},
     )
+
+
+def _serial(text: list[str], station_line: str, what: str, notes: list[str]) -> str:
+    """The station code: the recorder's serial number as the name line writes it (``CUYA S/N
+    4561``), where the station line's narrower field cuts it (``S/N  456``): two recorders
+    4561 and 4562 must not become one station. Without the name line's, the station line's."""
+    on_station = re.search(r"S/N\s*(\w+)", station_line, re.I)
+    name_line = next(
+        (
+            ln
+            for ln in text
+            if "S/N" in ln.upper() and ln is not station_line and "CHAN" not in ln.upper()
+        ),
+        "",
+    )
+    on_name = re.search(r"S/N\s*(\w+)", name_line, re.I)
+    if on_station is None and on_name is None:
+        raise FormatError(f"{what}: no recorder serial number (S/N) on the station lines")
+    if on_name is None:
+        return on_station.group(1)
+    if on_station is not None and not on_name.group(1).startswith(on_station.group(1)):
+        notes.append(
+            f"recorder serial {on_name.group(1)} (name line) and {on_station.group(1)} "
+            "(station line) differ: the name line's is the station code"
+        )
+    return on_name.group(1)
 
 
 def _component(text: list[str], what: str) -> tuple[str, float | None, bool]:
