@@ -133,3 +133,55 @@ def test_units_option_for_sac_without_a_gravity_channel(folder, tmp_path):
     rows = _read(out)
     assert len(rows) == 2
     assert float(rows[0]["pga_m_s2"]) == pytest.approx(AMP_G * STANDARD_GRAVITY, rel=2e-3)
+
+
+def test_the_library_call_writes_the_files_the_command_writes(folder, tmp_path, capsys):
+    # `seisliq records` only parses: RecordsRequest + run_records give the same files, byte for
+    # byte (records, report, components), and the same summary line
+    from seisliq.plot.records import write_figures
+    from seisliq.records import RecordsRequest, run_records
+
+    toml = tmp_path / "calibrated.toml"
+    toml.write_text("mu = 0.31\nrho_g = 1050.0\nporosity = 0.37\n")
+    cmd, lib = tmp_path / "cmd", tmp_path / "lib"
+    rc = main(
+        [
+            "records", str(folder), "--soil", str(toml), "--soil", "sand", "--highpass", "0.2",
+            "--frequency", "mean", "--threshold", "effective_stress", "--layer-depth", "3",
+            "-o", str(cmd / "t.csv"), "--components", str(cmd / "c.csv"),
+            "--plots", str(cmd / "plots"), "--no-progress",
+        ]
+    )  # fmt: skip
+    assert rc == 0
+    printed = capsys.readouterr().out.strip()
+    run = run_records(
+        RecordsRequest(
+            [str(folder)], lib / "t.csv", soils=(str(toml), "sand"), highpass=0.2,
+            frequency="mean", threshold="effective_stress", layer_depth=3.0,
+            components=lib / "c.csv", plots=lib / "plots",
+        )
+    )  # fmt: skip
+    write_figures(run.result.records, run.soils, run.plots)
+    for name in ("t.csv", "t_report.csv", "c.csv"):
+        assert (lib / name).read_bytes() == (cmd / name).read_bytes(), name
+    assert [p.name for p in run.written] == ["t.csv", "t_report.csv", "c.csv"]
+    assert run.summary().replace(str(lib), str(cmd)) == printed
+    assert [s.name for s in run.soils] == ["calibrated", "sand"]
+    rows = _read(lib / "t.csv")
+    assert [(r["station"], r["soil"], r["theory_frequency"]) for r in rows] == [
+        ("AAA", "calibrated", "mean"),
+        ("BBB", "calibrated", "mean"),
+    ]
+    assert sorted(p.name for p in (lib / "plots").iterdir()) == sorted(
+        p.name for p in (cmd / "plots").iterdir()
+    )
+
+
+def test_a_request_refuses_before_reading(folder, tmp_path):
+    from seisliq.records import RecordsRequest, run_records
+
+    with pytest.raises(ValueError, match="a custom soil needs both --mu and --rho-g"):
+        run_records(RecordsRequest([folder], tmp_path / "t.csv", mu=0.5))
+    with pytest.raises(ValueError, match="must be different files"):
+        run_records(RecordsRequest([folder], tmp_path / "t.csv", report=tmp_path / "t.csv"))
+    assert not (tmp_path / "t.csv").exists()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ._args import Renamed, nonnegative, positive, size_bytes
 
@@ -87,102 +86,46 @@ def register(subparsers) -> None:
     p.set_defaults(handler=_run)
 
 
-def _soils(args):
-    import tomllib
+def request_from_args(args):
+    """The :class:`seisliq.records.RecordsRequest` of the parsed options (the same fields)."""
+    # the library (ObsPy, SciPy, pandas: about 0.5 s to import) only when the command runs,
+    # so that `seisliq --help` stays fast
+    from seisliq.records import RecordsRequest
 
-    from seisliq.materials import Soil, get_soil
-
-    soils = []
-    if args.mu is not None or args.rho_g is not None:
-        if args.mu is None or args.rho_g is None:
-            raise ValueError("a custom soil needs both --mu and --rho-g")
-        soils.append(Soil("custom", mu=args.mu, rho_g=args.rho_g))
-    for name in args.soil or ([] if soils else ["clay"]):
-        path = Path(name)
-        if path.suffix == ".toml" and path.is_file():
-            with open(path, "rb") as fh:
-                spec = tomllib.load(fh)
-            spec.setdefault("name", path.stem)
-            try:
-                soils.append(Soil(**spec))
-            except TypeError as exc:
-                raise ValueError(f"soil file {path}: {exc}") from None
-        else:
-            soils.append(get_soil(name))
-    return soils
-
-
-def _outputs(args) -> tuple[Path, Path, Path | None]:
-    """The output paths, checked before any file is read (none may be an input)."""
-    from seisliq._io import check_output
-    from seisliq.records.reading import scan_paths
-
-    files, _ = scan_paths(args.paths)
-    inputs = [*files, *args.events, *args.inventory]
-    out = check_output(args.output, "--output", inputs=inputs, create_folder=True)
-    report = Path(args.report) if args.report else out.with_name(f"{out.stem}_report.csv")
-    check_output(report, "--report", inputs=inputs, create_folder=True)
-    components = None
-    if args.components is not None:
-        components = check_output(
-            args.components, "--components", inputs=inputs, create_folder=True
-        )
-    names = {out.resolve(), report.resolve()} | ({components.resolve()} if components else set())
-    if len(names) < 2 + (components is not None):
-        raise ValueError("--output, --report and --components must be different files")
-    if args.plots is not None:
-        folder = Path(args.plots)
-        if folder.exists() and not folder.is_dir():
-            raise ValueError(f"--plots {folder}: exists and is not a folder")
-        check_output(folder / "gamma_distance.png", "--plots", create_folder=True)
-    return out, report, components
+    return RecordsRequest(
+        paths=args.paths,
+        output=args.output,
+        soils=args.soil or (),
+        mu=args.mu,
+        rho_g=args.rho_g,
+        events=args.events,
+        inventory=args.inventory,
+        units=args.units,
+        gain=args.gain,
+        highpass=args.highpass,
+        lowpass=args.lowpass,
+        frequency=args.frequency,
+        layer_depth=args.layer_depth,
+        threshold=args.threshold,
+        full_response=args.full_response,
+        memory=args.memory,
+        components=args.components,
+        report=args.report,
+        plots=args.plots,
+        progress=not args.no_progress,
+    )
 
 
 def _run(args) -> int:
-    from seisliq.records import Processing, UserUnits, process_records, write_csv
+    """One library call (:func:`seisliq.records.run_records`: the tables), the figures when
+    asked, the summary line."""
+    from seisliq.records import run_records  # the library: when the command runs (above)
 
-    soils = _soils(args)
-    out, report, components = _outputs(args)
-    processing = Processing(highpass_hz=args.highpass, lowpass_hz=args.lowpass)
-    units = UserUnits(args.units, args.gain) if args.units else None
-    result = process_records(
-        args.paths,
-        soils[0],
-        catalogs=args.events,
-        inventories=args.inventory,
-        user_units=units,
-        processing=processing,
-        full_response=args.full_response,
-        frequency=args.frequency,
-        layer_depth=args.layer_depth,
-        progress=not args.no_progress,
-        threshold=args.threshold,
-        memory=args.memory,
-    )
-    write_csv(result.records, out)
-    write_csv(result.report, report)
-    if components is not None:
-        write_csv(result.components, components)
-    if args.plots:
-        _plots(result.records, soils, Path(args.plots))
-    n_problem = int((result.report["status"] != "metadata").sum())
-    print(
-        f"{result.files_in} file(s): {len(result.records)} record(s) in {out}; "
-        f"{n_problem} problem(s) and {len(result.report) - n_problem} metadata file(s) "
-        f"in {report}",
-        file=sys.stdout,
-    )
+    run = run_records(request_from_args(args))
+    if run.plots is not None:
+        # matplotlib (an optional heavy dependency of a run): only with --plots
+        from seisliq.plot.records import write_figures
+
+        write_figures(run.result.records, run.soils, run.plots)
+    print(run.summary(), file=sys.stdout)
     return 0
-
-
-def _plots(table, soils, folder: Path) -> None:
-    from seisliq.plot import records as rplot
-
-    folder.mkdir(parents=True, exist_ok=True)
-    figures = {
-        "gamma_distance.png": rplot.gamma_distance(table, soils),
-        "frequency_distance.png": rplot.frequency_distance(table),
-        "energy_magnitude_distance.png": rplot.energy_magnitude_distance(table, soils),
-    }
-    for name, fig in figures.items():
-        rplot.save(fig, folder / name)

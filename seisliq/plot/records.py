@@ -14,8 +14,15 @@ from matplotlib.figure import Figure
 
 from .. import seismic, theory
 from .._io import savefig_atomic
+from ..records.request import FIGURE_NAMES
 
-__all__ = ["energy_magnitude_distance", "frequency_distance", "gamma_distance", "save"]
+__all__ = [
+    "energy_magnitude_distance",
+    "frequency_distance",
+    "gamma_distance",
+    "save",
+    "write_figures",
+]
 
 _DIST_KM = np.logspace(0, np.log10(999.0), 400)
 
@@ -117,3 +124,17 @@ def energy_magnitude_distance(table, soils) -> Figure:
 def save(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     """Save a figure atomically (temporary file in the same folder, then ``os.replace``)."""
     return savefig_atomic(fig, path, dpi=dpi)
+
+
+def write_figures(table, soils, folder: str | Path) -> list[Path]:
+    """The three figures of a records table in ``folder`` (created): Γ against distance with
+    each soil's Γ_L, f_dom against distance with eq 7, the (r, Mw) plane with eq 8; the files
+    of ``seisliq records --plots``, named :data:`seisliq.records.request.FIGURE_NAMES`."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    figures = (
+        gamma_distance(table, soils),
+        frequency_distance(table),
+        energy_magnitude_distance(table, soils),
+    )
+    return [save(fig, folder / name) for name, fig in zip(FIGURE_NAMES, figures, strict=True)]

@@ -1,9 +1,11 @@
 """Strong-motion records: from accelerograms to Γ, PGV, energy density and a verdict.
 
-ObsPy reads the files (every format it knows); :mod:`~seisliq.records.units` turns each trace
-into acceleration [m s-2] or refuses it; :mod:`~seisliq.records.metrics` computes PGA, PGV,
-dominant frequency, mean period, significant duration; :mod:`~seisliq.records.compare` checks
-them against the paper's eqs 1, 5, 6 and 7; :func:`process_records` runs a batch into tables.
+The reader registry (:mod:`~seisliq.records.readers`: one module per format) reads the files;
+:mod:`~seisliq.records.units` turns each trace into acceleration [m s-2] or refuses it;
+:mod:`~seisliq.records.metrics` computes PGA, PGV, dominant frequency, mean period, significant
+duration; :mod:`~seisliq.records.compare` checks them against the paper's eqs 1, 5, 6 and 7;
+:func:`process_records` runs a batch into tables; :func:`run_records` runs a
+:class:`RecordsRequest` (what ``seisliq records`` asks) and writes them.
 """
 
 from ..events import Event, match_event, read_catalog
@@ -12,6 +14,7 @@ from .batch import BatchResult, process_records, record_metrics, write_csv
 from .compare import compare_with_theory
 from .metrics import ComponentMetrics, Processing, component_metrics, konno_ohmachi
 from .reading import Component, Problem, Record, read_folder
+from .request import RecordsRequest, RecordsRun, run_records
 from .units import UnitError, UserUnits
 
 __all__ = [
@@ -22,6 +25,8 @@ __all__ = [
     "Problem",
     "Processing",
     "Record",
+    "RecordsRequest",
+    "RecordsRun",
     "UnitError",
     "UserUnits",
     "compare_with_theory",
@@ -32,5 +37,6 @@ __all__ = [
     "read_catalog",
     "read_folder",
     "record_metrics",
+    "run_records",
     "write_csv",
 ]
