@@ -69,9 +69,12 @@ __all__ = [
     "TECTONIC_DEFAULTS",
     "TectonicDefault",
     "gmm_shaking",
+    "import_hazardlib",
     "load_gmm",
     "planar_rupture",
     "rupture_from_geojson",
+    "site_arrays",
+    "vs30_site_collection",
 ]
 
 #: Standard gravity [m s-2]: hazardlib's PGA unit g.
@@ -113,7 +116,7 @@ MAGNITUDE_RANGES: dict[str, tuple[float, float]] = {
 _SITE_PARAMETERS = {"vs30", "vs30measured", "z1pt0", "z2pt5"}
 
 
-def _hazardlib():
+def import_hazardlib():
     """hazardlib's ``valid`` module, imported once. Some of its model modules open their
     coefficient files at import without closing them (bora_2019, kotha_2016): the warnings
     their garbage collection raises are absorbed here, once, instead of surfacing later."""
@@ -138,6 +141,7 @@ def _hazardlib():
 
 
 _VALID = None  # hazardlib's ``valid`` once imported (the collection above runs once)
+_hazardlib = import_hazardlib  # its name before issue 23, for one release
 
 
 def load_gmm(name: str):
@@ -145,7 +149,7 @@ def load_gmm(name: str):
     names when it does not exist, when it is not a bare class name (hazardlib's TOML specs,
     which can open table files by name, are refused), when it cannot be built without
     arguments, or when it has no PGA (PGV is optional)."""
-    valid = _hazardlib()
+    valid = import_hazardlib()
     from openquake.hazardlib.gsim.base import registry
 
     if not isinstance(name, str) or not name.strip():
@@ -203,7 +207,7 @@ def planar_rupture(
 ):
     """A hazardlib planar rupture centred on the hypocentre (WC1994 area; aspect ratio 1, or
     the one that gives ``length_km``)."""
-    _hazardlib()
+    import_hazardlib()
     from openquake.hazardlib.geo import PlanarSurface, Point
     from openquake.hazardlib.scalerel import WC1994
     from openquake.hazardlib.source.rupture import BaseRupture
@@ -252,7 +256,7 @@ def _as_stored(surface):
 def rupture_from_geojson(path: str | os.PathLike, event: Event, trt: str, rake: float | None):
     """A hazardlib rupture from a ShakeMap ``rupture.json``: each polygon is a chain of
     quadrilaterals, its top edge points (depth [km]) followed by its bottom edge in reverse."""
-    _hazardlib()
+    import_hazardlib()
     from openquake.hazardlib.geo import PlanarSurface, Point
     from openquake.hazardlib.geo.surface.multi import MultiSurface
     from openquake.hazardlib.source.rupture import BaseRupture
@@ -319,7 +323,9 @@ def site_arrays(lon: ArrayLike, lat: ArrayLike, vs30: ArrayLike):
     return lon, lat, vs30
 
 
-def _site_collection(lon, lat, vs30, requires):
+def vs30_site_collection(lon, lat, vs30, requires):
+    """hazardlib's SiteCollection of points with their Vs30 and the parameters a model requires
+    (z1pt0, z2pt5 from Vs30 by hazardlib's global relations; Vs30 inferred)."""
     from openquake.hazardlib.site import SiteCollection, calculate_z1pt0, calculate_z2pt5
 
     params = tuple(sorted(set(requires) | {"vs30"}))
@@ -333,6 +339,9 @@ def _site_collection(lon, lat, vs30, requires):
     if "z2pt5" in params:
         sites.array["z2pt5"] = calculate_z2pt5(vs30, np.full(np.size(vs30), "global"))
     return sites
+
+
+_site_collection = vs30_site_collection  # its name before issue 23, for one release
 
 
 def gmm_shaking(
@@ -416,7 +425,7 @@ def gmm_shaking(
         ok = np.flatnonzero(np.isfinite(vs30[sl]))
         if ok.size == 0:
             continue
-        sites = _site_collection(
+        sites = vs30_site_collection(
             lon[sl][ok], lat[sl][ok], vs30[sl][ok], gsim.REQUIRES_SITES_PARAMETERS
         )
         ctxs = list(cmaker.genctxs([rup], sites, 0))

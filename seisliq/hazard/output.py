@@ -1,6 +1,6 @@
 """Hazard products as CF-1.8 datasets, their atomic netCDF writer, and the run's checkpoints.
 
-A grid run is a (lat, lon) dataset (the map conventions of :mod:`seisliq.maps.cf`: bounds, the
+A grid run is a (lat, lon) dataset (the map conventions of :mod:`seisliq.grids.cf`: bounds, the
 ``crs`` grid mapping, flags); a site-list run has a ``site`` dimension with ``lon``/``lat``
 variables (CF discrete sampling geometry, ``featureType = "point"``). Both hold:
 
@@ -31,14 +31,13 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
+import xarray as xr
 
+from .. import __version__
 from .._io import atomic_write
-
-if TYPE_CHECKING:
-    import xarray as xr
+from ..grids.cf import FLAG, PAPER_REFERENCE, base_dataset, write_netcdf
 
 __all__ = ["HAZARD_VARIABLE_ATTRS", "Checkpoint", "hazard_dataset", "write_hazard"]
 
@@ -69,7 +68,10 @@ HAZARD_VARIABLE_ATTRS = {
     },
 }
 
-_FLAGS = {0: "computed", 3: "soil_out_of_domain", 6: "at_sea"}
+#: The domain flags a hazard run writes (:data:`seisliq.grids.cf.DOMAIN_FLAGS`).
+_FLAGS = {FLAG[k]: k for k in ("computed", "soil_out_of_domain", "at_sea")}
+#: What a run's attributes say the rate is.
+RATE_DEFINITION = "lambda = sum over ruptures of nu * P(liquefaction | rupture, site)"
 
 
 def _flag_attrs():
@@ -86,9 +88,8 @@ def _edges_with_open_ends(edges) -> np.ndarray:
 
 
 def hazard_dataset(result) -> xr.Dataset:
-    """The CF dataset of a :class:`~seisliq.hazard.run.HazardResult` (module docstring)."""
-    import xarray as xr
-
+    """The CF dataset of a :class:`~seisliq.hazard.run.HazardResult` (module docstring): the
+    per-site variables on the grid or the site list, then the disaggregation."""
     sites = result.sites
     per_site = {
         "rate": result.rate,
@@ -103,14 +104,25 @@ def hazard_dataset(result) -> xr.Dataset:
         "p_T_fractile": (result.p_t_fractiles, "quantile"),
         "hazard_curve": (result.curve, "curve_level"),
     }
-    T = result.settings.investigation_time
     attrs = {
         **result.attrs,
-        "investigation_time_yr": T,
-        "rate_definition": "lambda = sum over ruptures of nu * P(liquefaction | rupture, site)",
+        "investigation_time_yr": result.settings.investigation_time,
+        "rate_definition": RATE_DEFINITION,
     }
     title = f"Annual rate of buoyancy-controlled liquefaction ({result.settings.route} route)"
-    coords_extra = {
+    coords = _extra_coords(result)
+    if sites.grid is not None:
+        ds = _grid_dataset(result, per_site, stacked, coords, title, attrs)
+    else:
+        ds = _site_dataset(result, per_site, stacked, coords, title, attrs)
+    if result.disagg_sites.size:
+        _add_disaggregation(ds, result)
+    return ds
+
+
+def _extra_coords(result) -> dict:
+    """The ``quantile`` and ``curve_level`` coordinates."""
+    return {
         "quantile": ("quantile", np.asarray(result.quantiles), {"units": "1"}),
         "curve_level": (
             "curve_level",
@@ -118,104 +130,91 @@ def hazard_dataset(result) -> xr.Dataset:
             {"units": "1", "long_name": "level of Gamma/Gamma_L"},
         ),
     }
-    if sites.grid is not None:
-        from ..maps.cf import base_dataset
 
-        grid = sites.grid
-        shape = grid.shape
-        items = {k: (v.reshape(shape), HAZARD_VARIABLE_ATTRS[k]) for k, v in per_site.items()}
-        items["domain_flag"] = (result.flags.reshape(shape), _flag_attrs())
-        ds = base_dataset(grid, title, attrs, items)
-        ds = ds.assign_coords({k: (v[0], v[1], v[2]) for k, v in coords_extra.items()})
-        for name, (arr, dim) in stacked.items():
-            a = np.moveaxis(arr.reshape((*shape, arr.shape[1])), -1, 0)
-            ds[name] = (
-                (dim, "lat", "lon"),
-                a,
-                {**HAZARD_VARIABLE_ATTRS[name], "grid_mapping": "crs"},
-            )
-        ds.attrs["source"] = ds.attrs["source"].replace("seisliq.maps", "seisliq.hazard")
-    else:
-        data = {k: ("site", v, HAZARD_VARIABLE_ATTRS[k]) for k, v in per_site.items()}
-        data["domain_flag"] = ("site", result.flags, _flag_attrs())
-        data["site_name"] = (
-            "site",
-            np.asarray(sites.names, dtype=object),
-            {"long_name": "site name"},
-        )
-        for name, (arr, dim) in stacked.items():
-            data[name] = (("site", dim), arr, HAZARD_VARIABLE_ATTRS[name])
-        ds = xr.Dataset(
-            data,
-            coords={
-                "lon": (
-                    "site",
-                    sites.lon,
-                    {"units": "degrees_east", "standard_name": "longitude"},
-                ),
-                "lat": (
-                    "site",
-                    sites.lat,
-                    {"units": "degrees_north", "standard_name": "latitude"},
-                ),
-                **{k: (v[0], v[1], v[2]) for k, v in coords_extra.items()},
-            },
-        )
-        from .. import __version__
-        from ..maps.cf import PAPER_REFERENCE
 
-        ds.attrs = {
-            "Conventions": "CF-1.8",
-            "featureType": "point",
-            "title": title,
-            "institution": "seisliq",
-            "source": f"seisliq {__version__} (seisliq.hazard)",
-            "references": PAPER_REFERENCE,
-            **{k: v for k, v in attrs.items() if v is not None},
-        }
-    if result.disagg_sites.size:
-        d = result.disagg
-        ds["disaggregation"] = (
-            ("disagg_site", "mag_bin", "dist_bin", "eps_bin"),
-            d,
-            {
-                "units": "yr-1",
-                "long_name": "mean annual rate of liquefaction per magnitude, distance and "
-                "epsilon bin (sums to rate at the site)",
-                "distance_measure": result.distance_measure,
-            },
+def _grid_dataset(result, per_site, stacked, coords, title, attrs) -> xr.Dataset:
+    """A grid run: (lat, lon) variables with the maps' conventions (bounds, crs, flags)."""
+    grid = result.sites.grid
+    shape = grid.shape
+    items = {k: (v.reshape(shape), HAZARD_VARIABLE_ATTRS[k]) for k, v in per_site.items()}
+    items["domain_flag"] = (result.flags.reshape(shape), _flag_attrs())
+    ds = base_dataset(grid, title, attrs, items)
+    ds = ds.assign_coords({k: (v[0], v[1], v[2]) for k, v in coords.items()})
+    for name, (arr, dim) in stacked.items():
+        a = np.moveaxis(arr.reshape((*shape, arr.shape[1])), -1, 0)
+        ds[name] = (
+            (dim, "lat", "lon"),
+            a,
+            {**HAZARD_VARIABLE_ATTRS[name], "grid_mapping": "crs"},
         )
-        ds["disagg_lon"] = (
-            "disagg_site",
-            sites.lon[result.disagg_sites],
-            {"units": "degrees_east"},
-        )
-        ds["disagg_lat"] = (
-            "disagg_site",
-            sites.lat[result.disagg_sites],
-            {"units": "degrees_north"},
-        )
-        ds["disagg_site_index"] = ("disagg_site", result.disagg_sites.astype(np.int64))
-        s = result.settings
-        for name, edges, unit in (
-            ("mag_bin_edges", s.mag_edges, "1"),
-            ("dist_bin_edges", s.dist_edges_km, "km"),
-            ("eps_bin_edges", s.eps_edges, "1"),
-        ):
-            e = _edges_with_open_ends(edges)
-            ds[name] = (
-                (name.replace("_edges", "") + "_edge",),
-                e,
-                {"units": unit, "long_name": f"{name.replace('_', ' ')} (outer bins open)"},
-            )
+    ds.attrs["source"] = ds.attrs["source"].replace("seisliq.maps", "seisliq.hazard")
     return ds
+
+
+def _site_dataset(result, per_site, stacked, coords, title, attrs) -> xr.Dataset:
+    """A site-list run: a ``site`` dimension with ``lon``/``lat`` (CF point features)."""
+    sites = result.sites
+    data = {k: ("site", v, HAZARD_VARIABLE_ATTRS[k]) for k, v in per_site.items()}
+    data["domain_flag"] = ("site", result.flags, _flag_attrs())
+    data["site_name"] = (
+        "site",
+        np.asarray(sites.names, dtype=object),
+        {"long_name": "site name"},
+    )
+    for name, (arr, dim) in stacked.items():
+        data[name] = (("site", dim), arr, HAZARD_VARIABLE_ATTRS[name])
+    ds = xr.Dataset(
+        data,
+        coords={
+            "lon": ("site", sites.lon, {"units": "degrees_east", "standard_name": "longitude"}),
+            "lat": ("site", sites.lat, {"units": "degrees_north", "standard_name": "latitude"}),
+            **{k: (v[0], v[1], v[2]) for k, v in coords.items()},
+        },
+    )
+    ds.attrs = {
+        "Conventions": "CF-1.8",
+        "featureType": "point",
+        "title": title,
+        "institution": "seisliq",
+        "source": f"seisliq {__version__} (seisliq.hazard)",
+        "references": PAPER_REFERENCE,
+        **{k: v for k, v in attrs.items() if v is not None},
+    }
+    return ds
+
+
+def _add_disaggregation(ds: xr.Dataset, result) -> None:
+    """The disaggregation, its sites and its bin edges (outer bins open: ±inf)."""
+    sites = result.sites
+    ds["disaggregation"] = (
+        ("disagg_site", "mag_bin", "dist_bin", "eps_bin"),
+        result.disagg,
+        {
+            "units": "yr-1",
+            "long_name": "mean annual rate of liquefaction per magnitude, distance and "
+            "epsilon bin (sums to rate at the site)",
+            "distance_measure": result.distance_measure,
+        },
+    )
+    ds["disagg_lon"] = ("disagg_site", sites.lon[result.disagg_sites], {"units": "degrees_east"})
+    ds["disagg_lat"] = ("disagg_site", sites.lat[result.disagg_sites], {"units": "degrees_north"})
+    ds["disagg_site_index"] = ("disagg_site", result.disagg_sites.astype(np.int64))
+    s = result.settings
+    for name, edges, unit in (
+        ("mag_bin_edges", s.mag_edges, "1"),
+        ("dist_bin_edges", s.dist_edges_km, "km"),
+        ("eps_bin_edges", s.eps_edges, "1"),
+    ):
+        ds[name] = (
+            (name.replace("_edges", "") + "_edge",),
+            _edges_with_open_ends(edges),
+            {"units": unit, "long_name": f"{name.replace('_', ' ')} (outer bins open)"},
+        )
 
 
 def write_hazard(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """Write the dataset atomically (grid variables compressed as the maps'); strings as
     variable-length text."""
-    from ..maps.cf import write_netcdf
-
     return write_netcdf(ds, path)
 
 

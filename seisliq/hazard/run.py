@@ -20,10 +20,19 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
+from ..grids.budget import default_budget, format_bytes
+from ..grids.cf import FLAG
+from ..grids.geo import Grid
+from ..groundmotion.paper import IMPLIED_RESIDUALS
+from .budget import BASE_BYTES, SITE_BYTES, Budget
 from .epistemic import DEFAULT_QUANTILES, realizations, statistics
-from .integrate import HazardSettings, integrate, integration_distances, split_sources
+from .output import Checkpoint, hazard_dataset
+from .settings import HazardSettings, check_magnitudes, gmm_branches
 from .sites import Sites
 from .sources import SourceModel, embedded_model, read_nrml
+from .thresholds import site_thresholds
+from .tiles import MergedTiles, TilePlan, merge_tiles, pick_disaggregation, plan_tiles, run_tiles
 
 __all__ = [
     "DEFAULT_BBOX",
@@ -106,8 +115,6 @@ class HazardRequest:
             if p is not None and Path(p).is_file():
                 st = Path(p).stat()
                 d[name + "_stamp"] = (str(Path(p).resolve()), st.st_size, st.st_mtime_ns)
-        from .. import __version__
-
         d["version"] = __version__
         return d
 
@@ -137,8 +144,7 @@ class HazardResult:
     realizations: tuple = ()
 
     def to_dataset(self):
-        from .output import hazard_dataset
-
+        """The CF dataset of the run (:func:`seisliq.hazard.output.hazard_dataset`)."""
         return hazard_dataset(self)
 
 
@@ -149,10 +155,6 @@ def build_sites(req: HazardRequest) -> Sites:
             raise ValueError("give a site list or --bbox/--res, not both")
         sites = Sites.from_csv(req.sites, soil=req.soil, memory=req.memory)
         return sites
-    from ..grids.budget import default_budget, format_bytes
-    from ..maps.geo import Grid
-    from .budget import BASE_BYTES, SITE_BYTES
-
     bbox = DEFAULT_BBOX if req.bbox is None else req.bbox
     res = DEFAULT_RES if req.res is None else req.res
     grid = Grid.from_bbox(*bbox, res)
@@ -184,8 +186,6 @@ def build_sites(req: HazardRequest) -> Sites:
 def build_model(req: HazardRequest, sites: Sites) -> SourceModel:
     """The request's source model (the embedded one restricted to the sites' reach)."""
     if req.source_model is not None:
-        from .budget import Budget
-
         n = int(np.count_nonzero(sites.computed)) or len(sites)
         return read_nrml(
             req.source_model,
@@ -219,23 +219,6 @@ def _disagg_indices(spec, n: int) -> list[int] | str:
     return out
 
 
-def _tile_arrays(sums, keys) -> dict:
-    out = {f"rate_{i}": sums.rates[k] for i, k in enumerate(keys)}
-    out.update(
-        curve=sums.curve,
-        far=sums.far,
-        mag_sum=sums.mag_sum,
-        dist_sum=sums.dist_sum,
-        disagg=sums.disagg,
-        disagg_sites=sums.disagg_sites,
-        bad=sums.bad_pairs,
-        pairs=np.array([sums.stats["pairs"]]),
-        ruptures=np.array([sums.stats["ruptures"]]),
-        seconds=np.array([sums.stats["seconds"]]),
-    )
-    return out
-
-
 def run_hazard(
     req: HazardRequest,
     *,
@@ -245,7 +228,8 @@ def run_hazard(
     progress=None,
     notice=None,
 ) -> HazardResult:
-    """Run a hazard request (module docstring).
+    """Run a hazard request (module docstring): inputs, tiles, checkpoint, merge, statistics,
+    provenance.
 
     Parameters
     ----------
@@ -258,12 +242,59 @@ def run_hazard(
     notice : callable, optional       called with a sentence when the run is estimated to
                                       take longer than :data:`LONG_RUN_SECONDS`
     """
-    from .integrate import resolve_gmms, site_thresholds
-
     t0 = time.perf_counter()
     settings = req.settings
     sites = build_sites(req)
     model = build_model(req, sites)
+    _notice_if_long(model, notice)
+    gmms = gmm_branches(settings, model)
+    if settings.route == "gmm":
+        check_magnitudes(model, gmms)
+    thr = site_thresholds(sites, settings)
+    flags, computed_sites = _domain(sites, thr)
+    disagg = _disagg_indices(req.disagg, len(sites))
+    plan = plan_tiles(model, computed_sites, settings, req.tile_sites,
+                      [] if disagg == "max" else disagg)  # fmt: skip
+    plan = plan._replace(disagg=disagg) if disagg == "max" else plan
+    ckpt = Checkpoint(checkpoint_for, req.key()) if checkpoint_for is not None else None
+    results, loaded, meta = run_tiles(plan, ckpt, client=client, window=window,
+                                      progress=progress)  # fmt: skip
+    if meta is None:  # every tile came from the checkpoint (or there is none)
+        meta = (sorted((trt, g) for trt in gmms for g in gmms[trt]), gmms, thr.w_branch)
+    keys, gmm_weights, branch_w = meta
+    merged = merge_tiles(plan, results, keys, thr.ln_branch.size)
+    products = _statistics(plan, merged, gmm_weights, np.asarray(branch_w), req.quantiles)
+    seconds = time.perf_counter() - t0
+    stats = {
+        "tiles": len(plan.tiles),
+        "tiles_from_checkpoint": loaded,
+        "sites_computed": int(np.count_nonzero(computed_sites.computed)),
+        "ruptures": merged.ruptures,
+        "pairs": merged.pairs,
+        "seconds_integral": merged.seconds,
+        "seconds": seconds,
+        "bad_pairs": int(merged.bad.sum()),
+        "realizations": len(products["realizations"][2]),
+    }
+    if ckpt is not None:
+        stats["checkpoint"] = str(ckpt.folder)
+    attrs = _provenance(model, sites, settings, gmm_weights, thr, plan.distances, stats)
+    return HazardResult(
+        sites=sites,
+        settings=settings,
+        quantiles=tuple(req.quantiles),
+        flags=flags,
+        distance_measure="rupture distance Rrup"
+        if settings.route == "gmm"
+        else "hypocentral distance (eq 6)",
+        attrs=attrs,
+        stats=stats,
+        **products,
+    )
+
+
+def _notice_if_long(model: SourceModel, notice) -> None:
+    """Say so (``notice``) when the model's estimate is past :data:`LONG_RUN_SECONDS`."""
     est = model.estimate
     if notice is not None and est is not None and est.seconds > LONG_RUN_SECONDS:
         notice(
@@ -271,168 +302,64 @@ def run_hazard(
             f"{est.seconds / 60:.3g} min (before the integration distance cuts pairs; a "
             "coarser --rupture-mesh-spacing or --area-source-discretization is faster)"
         )
-    if settings.route == "gmm":
-        gmms = resolve_gmms(settings, model)
-        from .integrate import check_magnitudes
 
-        check_magnitudes(model, gmms)
-    thr = site_thresholds(sites, settings)
+
+def _domain(sites: Sites, thr) -> tuple[np.ndarray, Sites]:
+    """The domain flag of each site (at sea, soil out of domain, computed) and the sites with
+    ``computed`` False wherever it is not computed."""
     soil_ok = np.isfinite(thr.ln_ref)
-    flags = np.where(~sites.computed, 6, np.where(soil_ok, 0, 3)).astype(np.int8)
+    flags = np.where(
+        ~sites.computed,
+        FLAG["at_sea"],
+        np.where(soil_ok, FLAG["computed"], FLAG["soil_out_of_domain"]),
+    ).astype(np.int8)
     computed = sites.computed & soil_ok
-    sites_c = dataclasses.replace(sites, computed=computed) if not np.all(
-        computed == sites.computed
-    ) else sites  # fmt: skip
-    n = len(sites)
-    idx = np.flatnonzero(computed)
-    split = split_sources(model)
-    distances = integration_distances(model, sites_c.take(idx) if idx.size else sites_c,
-                                      settings, split=split)  # fmt: skip
-    disagg_spec = _disagg_indices(req.disagg, n)
-    tiles = [idx[i : i + req.tile_sites] for i in range(0, idx.size, req.tile_sites)]
-    ckpt = None
-    if checkpoint_for is not None:
-        from .output import Checkpoint
+    if np.all(computed == sites.computed):
+        return flags, sites
+    return flags, dataclasses.replace(sites, computed=computed)
 
-        ckpt = Checkpoint(checkpoint_for, req.key())
-    fixed_disagg = [] if disagg_spec == "max" else list(disagg_spec)
-    results: dict[int, dict] = {}
-    keys: list = []
-    gmm_weights = None
-    todo = []
-    for t in range(len(tiles)):
-        arrays = ckpt.load(t) if ckpt is not None else None
-        if arrays is not None:
-            results[t] = arrays
-        else:
-            todo.append(t)
-    loaded = len(results)
 
-    def compute(t: int) -> tuple[int, dict, object]:
-        tile = tiles[t]
-        if disagg_spec == "max":  # the tile's rates, then the largest one's site disaggregated
-            local = []
-        else:
-            members = set(tile.tolist())
-            local = [int(np.searchsorted(tile, i)) for i in fixed_disagg if i in members]
-        sums = integrate(model, sites_c.take(tile), settings, disagg_sites=local,
-                         distances=distances)  # fmt: skip
-        if disagg_spec == "max":
-            # a second pass over that one site: its pairs are the same as in the tile's run
-            # (contexts are per site), and it costs 1/len(tile) of disaggregating them all
-            best = int(np.argmax(sums.mean_rate()))
-            one = integrate(model, sites_c.take(tile[best : best + 1]), settings,
-                            disagg_sites=[0], distances=distances)  # fmt: skip
-            sums.disagg = one.disagg
-            sums.disagg_sites = np.array([best], dtype=np.int64)
-        ks = sorted(sums.rates)
-        return t, _tile_arrays(sums, ks), (ks, sums.gmm_weights, sums.branch_weights)
-
-    meta = None
-    if client is None:
-        for t in todo:
-            t_, arrays, meta = compute(t)
-            results[t_] = arrays
-            if ckpt is not None:
-                ckpt.save(t_, arrays)
-            if progress is not None:
-                progress(len(results), len(tiles))
-    else:
-        from distributed import as_completed
-
-        pending = []
-        it = iter(todo)
-        for t in it:
-            pending.append(client.submit(compute, t, pure=False))
-            if len(pending) >= window:
-                break
-        ac = as_completed(pending)
-        for fut in ac:
-            t_, arrays, meta = fut.result()
-            results[t_] = arrays
-            if ckpt is not None:
-                ckpt.save(t_, arrays)
-            if progress is not None:
-                progress(len(results), len(tiles))
-            nxt = next(it, None)
-            if nxt is not None:
-                ac.add(client.submit(compute, nxt, pure=False))
-    if meta is None:  # every tile came from the checkpoint (or there is none)
-        gm = resolve_gmms(settings, model) if settings.route == "gmm" else {
-            t: {"paper": 1.0} for t in model.trts
-        }  # fmt: skip
-        keys = sorted((trt, g) for trt in gm for g in gm[trt])
-        gmm_weights = gm
-        branch_w = thr.w_branch
-    else:
-        keys, gmm_weights, branch_w = meta
-    nb = thr.ln_branch.size
-    rates = {k: np.zeros((n, nb)) for k in keys}
-    curve = np.zeros((n, len(settings.curve_levels)))
-    far = np.zeros(n)
-    mag_sum = np.zeros(n)
-    dist_sum = np.zeros(n)
-    bad = np.zeros(n)
-    pairs = ruptures = 0
-    seconds = 0.0
-    disagg_parts = []
-    for t, tile in enumerate(tiles):
-        a = results[t]
-        for i, k in enumerate(keys):
-            rates[k][tile] = a[f"rate_{i}"]
-        curve[tile] = a["curve"]
-        far[tile] = a["far"]
-        mag_sum[tile] = a["mag_sum"]
-        dist_sum[tile] = a["dist_sum"]
-        bad[tile] = a["bad"]
-        pairs += int(a["pairs"][0])
-        ruptures = max(ruptures, int(a["ruptures"][0]))
-        seconds += float(a["seconds"][0])
-        if a["disagg_sites"].size:
-            disagg_parts.append((tile[a["disagg_sites"]], a["disagg"]))
-    values, weights, labels = realizations(rates, gmm_weights, np.asarray(branch_w))
-    st = statistics(values, weights, settings.investigation_time, req.quantiles)
+def _statistics(
+    plan: TilePlan, merged: MergedTiles, gmm_weights: dict, branch_w: np.ndarray, quantiles
+) -> dict:
+    """The logic tree's mean, fractiles and realizations, the return period, the far-field
+    share and the rate-weighted means, NaN at the sites not computed; the disaggregation."""
+    settings = plan.settings
+    values, weights, labels = realizations(merged.rates, gmm_weights, branch_w)
+    st = statistics(values, weights, settings.investigation_time, quantiles)
     rate = st["rate"]
-    if disagg_spec == "max" and disagg_parts:  # the largest of the tiles' largest
-        k = int(np.argmax([rate[p[0][0]] for p in disagg_parts]))
-        disagg_parts = [disagg_parts[k]]
-    if disagg_parts:
-        d_sites = np.concatenate([p[0] for p in disagg_parts]).astype(np.int64)
-        d_arr = np.concatenate([p[1] for p in disagg_parts], axis=0)
-        order = np.argsort(d_sites)
-        d_sites, d_arr = d_sites[order], d_arr[order]
-    else:
-        shape = (0, len(settings.mag_edges) + 1, len(settings.dist_edges_km) + 1,
-                 len(settings.eps_edges) + 1)  # fmt: skip
-        d_sites, d_arr = np.zeros(0, dtype=np.int64), np.zeros(shape)
+    d_sites, d_arr = pick_disaggregation(plan, merged.disagg_parts, rate)
     with np.errstate(divide="ignore", invalid="ignore"):
         rp = np.where(rate > 0, 1.0 / rate, np.inf)
         # far <= rate term by term; the ratio is clipped at 1 against the last ulp
-        share = np.where(rate > 0, np.minimum(far / rate, 1.0), np.nan)
-        mmean = np.where(rate > 0, mag_sum / rate, np.nan)
-        dmean = np.where(rate > 0, dist_sum / rate, np.nan)
+        share = np.where(rate > 0, np.minimum(merged.far / rate, 1.0), np.nan)
+        mmean = np.where(rate > 0, merged.mag_sum / rate, np.nan)
+        dmean = np.where(rate > 0, merged.dist_sum / rate, np.nan)
     frac = st["rate_fractiles"]
     p_frac = -np.expm1(-frac * settings.investigation_time)
-    out_nan = ~computed
-    for a in (rate, rp, st["p_t"], share, mmean, dmean):
+    out_nan = ~plan.sites.computed
+    curve = merged.curve
+    for a in (rate, rp, st["p_t"], share, mmean, dmean, frac, p_frac, curve):
         a[out_nan] = np.nan
-    frac[out_nan] = np.nan
-    p_frac[out_nan] = np.nan
-    curve[out_nan] = np.nan
-    seconds_total = time.perf_counter() - t0
-    stats = {
-        "tiles": len(tiles),
-        "tiles_from_checkpoint": loaded,
-        "sites_computed": int(idx.size),
-        "ruptures": ruptures,
-        "pairs": pairs,
-        "seconds_integral": seconds,
-        "seconds": seconds_total,
-        "bad_pairs": int(bad.sum()),
-        "realizations": len(labels),
+    return {
+        "rate": rate,
+        "return_period": rp,
+        "p_t": st["p_t"],
+        "rate_fractiles": frac,
+        "p_t_fractiles": p_frac,
+        "far_field_share": share,
+        "mean_magnitude": mmean,
+        "mean_distance": dmean,
+        "curve": curve,
+        "disagg": d_arr,
+        "disagg_sites": d_sites,
+        "realizations": (values, weights, labels),
     }
-    if ckpt is not None:
-        stats["checkpoint"] = str(ckpt.folder)
+
+
+def _provenance(model, sites, settings, gmm_weights, thr, distances, stats) -> dict:
+    """The run's netCDF attributes: the model's, the sites', the settings', the logic tree,
+    the integration distances, the paper route's law, a note on skipped pairs, the time."""
     attrs = {
         **model.attrs,
         **sites.attrs,
@@ -443,15 +370,13 @@ def run_hazard(
         ),
         "mu_distribution": f"lognormal, median = site mu, sigma_ln = {settings.mu_sigma_ln:g}"
         f", {thr.ln_branch.size} quantile branches",
-        "logic_tree_realizations": len(labels),
+        "logic_tree_realizations": stats["realizations"],
         "integration_distances_km": "; ".join(
             f"{trt}: " + ", ".join(f"M{m:.2f}:{d:.0f}" for m, d in pairs_[1:-1:4])
             for trt, pairs_ in distances.items()
         ),
     }
     if settings.route == "paper":
-        from ..groundmotion.paper import IMPLIED_RESIDUALS
-
         bias, sigma = IMPLIED_RESIDUALS[settings.frequency_law]
         attrs["paper_route"] = (
             f"eq 8 with frequency law {settings.frequency_law}, sigma_ln Gamma = {sigma:g} "
@@ -460,32 +385,10 @@ def run_hazard(
         )
     attrs["threshold"] = settings.threshold
     attrs["frequency_law"] = settings.frequency_law
-    if bad.sum():
+    if stats["bad_pairs"]:
         attrs["note_bad_pairs"] = (
-            f"{int(bad.sum())} rupture-site pairs had a non-finite shaking and were skipped"
+            f"{stats['bad_pairs']} rupture-site pairs had a non-finite shaking and were skipped"
         )
-    if math.isfinite(seconds_total):
-        attrs["run_seconds"] = round(seconds_total, 2)
-    return HazardResult(
-        sites=sites,
-        settings=settings,
-        rate=rate,
-        return_period=rp,
-        p_t=st["p_t"],
-        quantiles=tuple(req.quantiles),
-        rate_fractiles=frac,
-        p_t_fractiles=p_frac,
-        far_field_share=share,
-        mean_magnitude=mmean,
-        mean_distance=dmean,
-        curve=curve,
-        flags=flags,
-        disagg=d_arr,
-        disagg_sites=d_sites,
-        distance_measure="rupture distance Rrup"
-        if settings.route == "gmm"
-        else "hypocentral distance (eq 6)",
-        attrs=attrs,
-        stats=stats,
-        realizations=(values, weights, labels),
-    )
+    if math.isfinite(stats["seconds"]):
+        attrs["run_seconds"] = round(stats["seconds"], 2)
+    return attrs

@@ -31,6 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._xml import check_xml
+from ..geo import epicentral_km
+from ..groundmotion.gmm import import_hazardlib
+from .budget import Budget, SpacingError, nrml_sizes
+
 __all__ = [
     "EARTH_A_VALUE",
     "EMBEDDED_MODEL_FILE",
@@ -41,6 +46,7 @@ __all__ = [
     "check_plausible",
     "embedded_model",
     "read_nrml",
+    "source_magnitudes",
 ]
 
 #: hazardlib source classes seisliq integrates, and what the error message calls them.
@@ -118,12 +124,12 @@ class SourceModel:
         """Smallest and largest rupture magnitude of the TRT's sources."""
         lo, hi = math.inf, -math.inf
         for src in self.groups[trt]:
-            a, b = _source_magnitudes(src)
+            a, b = source_magnitudes(src)
             lo, hi = min(lo, a), max(hi, b)
         return lo, hi
 
 
-def _source_magnitudes(src) -> tuple[float, float]:
+def source_magnitudes(src) -> tuple[float, float]:
     """(min, max) magnitude of a hazardlib source's ruptures."""
     if hasattr(src, "get_annual_occurrence_rates"):
         mags = [m for m, r in src.get_annual_occurrence_rates() if r > 0]
@@ -136,10 +142,12 @@ def _source_magnitudes(src) -> tuple[float, float]:
     return float(min(mags)), float(max(mags))
 
 
-def _hazardlib_nrml():
-    from ..groundmotion.gmm import _hazardlib
+_source_magnitudes = source_magnitudes  # its name before issue 23, for one release
 
-    _hazardlib()  # import-time warnings absorbed once
+
+def _hazardlib_nrml():
+    import_hazardlib()  # import-time warnings absorbed once
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib import nrml
     from openquake.hazardlib.sourceconverter import SourceConverter
 
@@ -331,9 +339,6 @@ def read_nrml(
     _check_spacing("width_of_mfd_bin", width_of_mfd_bin)
     _check_spacing("area_source_discretization", area_source_discretization, allow_none=True)
     _check_spacing("investigation_time", investigation_time)
-    from .._xml import check_xml
-    from .budget import Budget, SpacingError, nrml_sizes
-
     check_xml(path, f"source model {path}")
     nrml, SourceConverter = _hazardlib_nrml()
     conv = SourceConverter(
@@ -518,9 +523,8 @@ def embedded_model(
     keep = np.ones(grid.lon.size, dtype=bool)
     if bbox is not None:
         keep = _near_box(grid.lon, grid.lat, bbox, margin_km)
-    from ..groundmotion.gmm import _hazardlib
-
-    _hazardlib()
+    import_hazardlib()
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.geo import NodalPlane, Point
     from openquake.hazardlib.mfd import TruncatedGRMFD
     from openquake.hazardlib.pmf import PMF
@@ -587,8 +591,6 @@ def _seismogenic_depths(trt: str, depth: float) -> tuple[float, float]:
 def _near_box(lon, lat, bbox, margin_km: float) -> np.ndarray:
     """True for points within ``margin_km`` of the box (great circle to the nearest box point,
     from the clamped coordinates: exact for points beside the box, an upper bound at corners)."""
-    from ..geo import epicentral_km
-
     w, s, e, n = bbox
     lon = np.asarray(lon, dtype=np.float64)
     # longitudes of the box may run past 180: compare on the box's own branch

@@ -1,0 +1,219 @@
+"""Tiles of a hazard run: the computed sites in tiles, each integrated (one after the other, or
+on a ``dask.distributed`` client at most ``window`` at a time), kept in a checkpoint as it is
+finished, and merged back into arrays over every site.
+
+A tile's arrays (:func:`tile_arrays`) are what a checkpoint holds; with ``disagg="max"`` each
+tile also disaggregates its own largest-rate site, and :func:`pick_disaggregation` keeps the
+largest of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from .integrate import integrate
+from .output import Checkpoint
+from .reach import integration_distances
+from .ruptures import split_sources
+from .settings import HazardSettings
+from .sites import Sites
+from .sources import SourceModel
+from .sums import RateSums
+
+__all__ = [
+    "MergedTiles",
+    "TilePlan",
+    "merge_tiles",
+    "pick_disaggregation",
+    "plan_tiles",
+    "run_tiles",
+    "tile_arrays",
+]
+
+
+class TilePlan(NamedTuple):
+    """What every tile of a run shares."""
+
+    model: SourceModel
+    sites: Sites  #: every site; ``computed`` False where neither land nor soil allow it
+    settings: HazardSettings
+    tiles: list  #: site indices of each tile (computed sites only, in order)
+    distances: dict  #: TRT -> [(M, km)], the integration distances of all computed sites
+    disagg: object  #: "max" (each tile's largest-rate site) or a list of site indices
+
+
+class MergedTiles(NamedTuple):
+    """The tiles' sums over every site (zeros where not computed)."""
+
+    rates: dict  #: (trt, gmm) -> (n, B)
+    curve: np.ndarray
+    far: np.ndarray
+    mag_sum: np.ndarray
+    dist_sum: np.ndarray
+    bad: np.ndarray
+    pairs: int
+    ruptures: int
+    seconds: float  #: the tiles' integral time, summed
+    disagg_parts: list  #: (site indices, disaggregation) of each tile that has one
+
+
+def plan_tiles(
+    model: SourceModel, sites: Sites, settings: HazardSettings, tile_sites: int, disagg
+) -> TilePlan:
+    """The tiles of ``tile_sites`` computed sites and the integration distances they share."""
+    idx = np.flatnonzero(sites.computed)
+    split = split_sources(model)
+    distances = integration_distances(model, sites.take(idx) if idx.size else sites,
+                                      settings, split=split)  # fmt: skip
+    tiles = [idx[i : i + tile_sites] for i in range(0, idx.size, tile_sites)]
+    return TilePlan(model, sites, settings, tiles, distances, disagg)
+
+
+def tile_arrays(sums: RateSums, keys: list) -> dict:
+    """A tile's sums as named arrays (what its checkpoint file holds)."""
+    out = {f"rate_{i}": sums.rates[k] for i, k in enumerate(keys)}
+    out.update(
+        curve=sums.curve,
+        far=sums.far,
+        mag_sum=sums.mag_sum,
+        dist_sum=sums.dist_sum,
+        disagg=sums.disagg,
+        disagg_sites=sums.disagg_sites,
+        bad=sums.bad_pairs,
+        pairs=np.array([sums.stats["pairs"]]),
+        ruptures=np.array([sums.stats["ruptures"]]),
+        seconds=np.array([sums.stats["seconds"]]),
+    )
+    return out
+
+
+def compute_tile(plan: TilePlan, t: int) -> tuple[int, dict, tuple]:
+    """(t, the tile's arrays, (keys, GMM weights, branch weights)) of tile ``t``."""
+    tile = plan.tiles[t]
+    if plan.disagg == "max":  # the tile's rates, then the largest one's site disaggregated
+        local = []
+    else:
+        members = set(tile.tolist())
+        local = [int(np.searchsorted(tile, i)) for i in plan.disagg if i in members]
+    sums = integrate(plan.model, plan.sites.take(tile), plan.settings, disagg_sites=local,
+                     distances=plan.distances)  # fmt: skip
+    if plan.disagg == "max":
+        # a second pass over that one site: its pairs are the same as in the tile's run
+        # (contexts are per site), and it costs 1/len(tile) of disaggregating them all
+        best = int(np.argmax(sums.mean_rate()))
+        one = integrate(plan.model, plan.sites.take(tile[best : best + 1]), plan.settings,
+                        disagg_sites=[0], distances=plan.distances)  # fmt: skip
+        sums.disagg = one.disagg
+        sums.disagg_sites = np.array([best], dtype=np.int64)
+    ks = sorted(sums.rates)
+    return t, tile_arrays(sums, ks), (ks, sums.gmm_weights, sums.branch_weights)
+
+
+def run_tiles(
+    plan: TilePlan,
+    checkpoint: Checkpoint | None = None,
+    *,
+    client=None,
+    window: int = 4,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[dict, int, tuple | None]:
+    """Every tile's arrays: (tile -> arrays, tiles loaded from the checkpoint, the last
+    computed tile's (keys, GMM weights, branch weights), None when none was computed)."""
+    results: dict[int, dict] = {}
+    todo = []
+    for t in range(len(plan.tiles)):
+        arrays = checkpoint.load(t) if checkpoint is not None else None
+        if arrays is not None:
+            results[t] = arrays
+        else:
+            todo.append(t)
+    loaded = len(results)
+
+    def done(t: int, arrays: dict) -> None:
+        results[t] = arrays
+        if checkpoint is not None:
+            checkpoint.save(t, arrays)
+        if progress is not None:
+            progress(len(results), len(plan.tiles))
+
+    if client is None:
+        meta = _serial(plan, todo, done)
+    else:
+        meta = _on_client(plan, todo, done, client, window)
+    return results, loaded, meta
+
+
+def _serial(plan: TilePlan, todo: list, done) -> tuple | None:
+    meta = None
+    for t in todo:
+        t_, arrays, meta = compute_tile(plan, t)
+        done(t_, arrays)
+    return meta
+
+
+def _on_client(plan: TilePlan, todo: list, done, client, window: int) -> tuple | None:
+    """Tiles on a dask.distributed client, at most ``window`` in flight."""
+    # distributed: an optional heavy dependency, imported when a client is given
+    from distributed import as_completed
+
+    meta = None
+    pending = []
+    it = iter(todo)
+    for t in it:
+        pending.append(client.submit(compute_tile, plan, t, pure=False))
+        if len(pending) >= window:
+            break
+    ac = as_completed(pending)
+    for fut in ac:
+        t_, arrays, meta = fut.result()
+        done(t_, arrays)
+        nxt = next(it, None)
+        if nxt is not None:
+            ac.add(client.submit(compute_tile, plan, nxt, pure=False))
+    return meta
+
+
+def merge_tiles(plan: TilePlan, results: dict, keys: list, n_branches: int) -> MergedTiles:
+    """The tiles' arrays put back at their sites (sums over sites not computed are zeros)."""
+    n = len(plan.sites)
+    rates = {k: np.zeros((n, n_branches)) for k in keys}
+    curve = np.zeros((n, len(plan.settings.curve_levels)))
+    far, mag_sum, dist_sum, bad = (np.zeros(n) for _ in range(4))
+    pairs = ruptures = 0
+    seconds = 0.0
+    parts = []
+    for t, tile in enumerate(plan.tiles):
+        a = results[t]
+        for i, k in enumerate(keys):
+            rates[k][tile] = a[f"rate_{i}"]
+        curve[tile] = a["curve"]
+        far[tile] = a["far"]
+        mag_sum[tile] = a["mag_sum"]
+        dist_sum[tile] = a["dist_sum"]
+        bad[tile] = a["bad"]
+        pairs += int(a["pairs"][0])
+        ruptures = max(ruptures, int(a["ruptures"][0]))
+        seconds += float(a["seconds"][0])
+        if a["disagg_sites"].size:
+            parts.append((tile[a["disagg_sites"]], a["disagg"]))
+    return MergedTiles(rates, curve, far, mag_sum, dist_sum, bad, pairs, ruptures, seconds,
+                       parts)  # fmt: skip
+
+
+def pick_disaggregation(plan: TilePlan, parts: list, rate: np.ndarray):
+    """(site indices, disaggregation) of the run, sorted by site: with ``disagg="max"`` the
+    largest-rate site of all tiles; an empty (0, nm, nr, ne) array when there is none."""
+    if plan.disagg == "max" and parts:  # the largest of the tiles' largest
+        k = int(np.argmax([rate[p[0][0]] for p in parts]))
+        parts = [parts[k]]
+    if parts:
+        d_sites = np.concatenate([p[0] for p in parts]).astype(np.int64)
+        d_arr = np.concatenate([p[1] for p in parts], axis=0)
+        order = np.argsort(d_sites)
+        return d_sites[order], d_arr[order]
+    s = plan.settings
+    shape = (0, len(s.mag_edges) + 1, len(s.dist_edges_km) + 1, len(s.eps_edges) + 1)
+    return np.zeros(0, dtype=np.int64), np.zeros(shape)
