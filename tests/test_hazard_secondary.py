@@ -5,7 +5,8 @@ ZhaoEtAl2006SInterNSHMP2008: the other two of its GMMs need the site parameter `
 which seisliq's GMM loader does not give):
 
 - (3b) along the hazard path, per site and rupture, P(liq) is OpenQuake's own class's
-  ``compute`` on the same medians to 1e-12, and the rate is Σ ν P of them;
+  ``compute`` on the same medians to 1e-12, and the rate is Σ ν P of them (PGA models on the
+  job's GMM, a PGV model on ParkerEtAl2020SInter's PGV);
 - the integral over a truncated shaking (t = 3) and the exceedance curve equal a dense
   trapezoid / interpolated root of OpenQuake's function;
 - buoyancy through this module equals the buoyancy hazard (``integrate``) to its Gauss-Hermite
@@ -124,6 +125,35 @@ def test_per_rupture_probability_is_openquake_along_the_hazard_path(few, name):
     assert ds.rate.values[0].max() > 1e-4  # these sites liquefy
     assert ds.attrs[f"reference_{name}"] == model.reference
     assert ds.attrs["truncation_level"] == 0.0
+
+
+def test_pgv_model_on_a_pgv_gmm_is_openquake(few):
+    from types import SimpleNamespace
+
+    from openquake.hazardlib.imt import PGV
+    from openquake.sep import classes
+
+    job, settings, sites, table = few
+    name = "ZhuEtAl2017LiquefactionGeneral"
+    st = dataclasses.replace(settings, gmm={TRT: {"ParkerEtAl2020SInter": 1.0}})
+    extra = table.assign(dw=[0.5, 2.0, 8.0, 30.0], precip=[900.0, 1500.0, 2000.0, 2600.0])
+    ds = secondary_hazard(job.model, sites, extra, name, st, p_levels=(0.01, 0.1))
+    rate = np.zeros(4)
+    for blk in shaking_blocks(job.model, sites, st, pgv=True):
+        pgv_ms = np.exp(blk.ln_pgv[0])
+        ratio = pgv_ms / np.exp(blk.ln_pga[0])  # m s-1 per g: about 0.5 to 1.5 for M 6-9
+        assert 0.2 < np.median(ratio) < 3.0
+        rows = extra.iloc[blk.sid]
+        sites_ns = SimpleNamespace(**{c: rows[c].to_numpy() for c in rows.columns})
+        ref = np.asarray(
+            classes.ZhuEtAl2017LiquefactionGeneral().compute(
+                float(blk.mag[0]), [(PGV(), pgv_ms * 100.0)], sites_ns
+            )[0],
+            dtype=float,
+        )  # no magnitude in Zhu et al. 2017: one call for every pair
+        rate += np.bincount(blk.sid, weights=blk.rate * ref, minlength=4)
+    np.testing.assert_allclose(ds.rate.values[0], rate, rtol=1e-12)
+    assert ds.rate.values[0].max() > 1e-4
 
 
 def test_truncated_integral_and_exceedance_equal_a_dense_reference(few):

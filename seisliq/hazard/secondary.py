@@ -260,7 +260,8 @@ class _AboveMinimum:
     minimum_g: float
 
     def __getattr__(self, name):
-        if name == "probability_lognormal":  # no closed form: the cut needs the quadrature
+        # no closed form (the cut needs the quadrature); "inner" unset while being copied
+        if name in ("probability_lognormal", "inner") or name.startswith("__"):
             raise AttributeError(name)
         return getattr(self.inner, name)
 
@@ -367,10 +368,12 @@ def exceedance_given_shaking(
             lo = edges[first[todo] - 1].copy()
             hi = edges[first[todo]].copy()
             sub = SiteInputs(sites.model, todo.size, {k: v[todo] for k, v in sites.values.items()})
-            xa = None if ln_pga_median is None else ln_pga_median[todo]
-            sa = None if sigma_ln is None else sigma_ln[todo]
-            xv = None if ln_pgv_median is None else ln_pgv_median[todo]
-            sv = None if sigma_ln_pgv is None else sigma_ln_pgv[todo]
+            pga_used = "PGA" in need and ln_pga_median is not None
+            pgv_used = "PGV" in need and ln_pgv_median is not None
+            xa = ln_pga_median[todo] if pga_used else None
+            sa = sigma_ln[todo] if pga_used else None
+            xv = ln_pgv_median[todo] if pgv_used else None
+            sv = sigma_ln_pgv[todo] if pgv_used else None
             mm = None if mag is None else mag[todo]
             for _ in range(BISECTIONS):
                 mid = 0.5 * (lo + hi)
