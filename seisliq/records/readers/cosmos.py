@@ -200,10 +200,8 @@ def _ok(x: float) -> bool:
     return x is not None and math.isfinite(x)
 
 
-def _trace(values, text, ints, reals, comments, unit_name, unit_code):
-    from obspy import UTCDateTime
-
-    notes: list[str] = []
+def _stage(text, ints, notes: list[str]) -> str:
+    """The processing stage: integer header 1, else line 1 (noted)."""
     stage_code = ints[0]
     stage = _STAGES.get(int(stage_code)) if _ok(stage_code) else None
     first = text[0].lower()
@@ -217,15 +215,19 @@ def _trace(values, text, ints, reals, comments, unit_name, unit_code):
         else None
     )
     if stage is None:
-        stage = stated
-        if stage is None:
+        if stated is None:
             raise FormatError("COSMOS processing stage unknown (integer header 1 and line 1)")
-        notes.append(f"processing stage from line 1 ({stage}): integer header 1 is unknown")
-    elif stated is not None and stated != stage:
+        notes.append(f"processing stage from line 1 ({stated}): integer header 1 is unknown")
+        return stated
+    if stated is not None and stated != stage:
         notes.append(
             f"integer header 1 says {stage}, line 1 says {stated}: the integer header is used"
         )
+    return stage
 
+
+def _scale(ints, reals, unit_name, unit_code, notes: list[str]) -> tuple[float, str]:
+    """(factor to m s-2, how) from the data line's units; counts by LSB, sensitivity, gain."""
     code_units = _UNITS.get(int(ints[2])) if _ok(ints[2]) else None
     if unit_code not in _UNITS:
         raise FormatError(f"COSMOS units code ({unit_code}) {unit_name!r} is not acceleration")
@@ -240,25 +242,21 @@ def _trace(values, text, ints, reals, comments, unit_name, unit_code):
             f"integer header units code {int(ints[2])} is not an acceleration unit; "
             f"the data line ({unit_name}({unit_code:02d})) is used"
         )
-    if name == "counts":
-        lsb, sens = reals[21], reals[41]
-        gain = reals[46] if _ok(reals[46]) else 1.0
-        if not (_ok(lsb) and _ok(sens) and lsb > 0 and sens > 0 and gain > 0):
-            raise FormatError(
-                "COSMOS V0 counts without recorder LSB (real 22) and sensor sensitivity "
-                "(real 42): acceleration scale unknown"
-            )
-        factor = lsb * 1e-6 / (sens * gain) * STANDARD_GRAVITY
-        scale = f"counts x LSB {lsb:g} uV / ({sens:g} V/g x gain {gain:g}) x g"
-    else:
-        scale = f"{name} x {factor:g}"
+    if name != "counts":
+        return factor, f"{name} x {factor:g}"
+    lsb, sens = reals[21], reals[41]
+    gain = reals[46] if _ok(reals[46]) else 1.0
+    if not (_ok(lsb) and _ok(sens) and lsb > 0 and sens > 0 and gain > 0):
+        raise FormatError(
+            "COSMOS V0 counts without recorder LSB (real 22) and sensor sensitivity "
+            "(real 42): acceleration scale unknown"
+        )
+    factor = lsb * 1e-6 / (sens * gain) * STANDARD_GRAVITY
+    return factor, f"counts x LSB {lsb:g} uV / ({sens:g} V/g x gain {gain:g}) x g"
 
-    delta = reals[61] * 1e-3 if _ok(reals[61]) else math.nan
-    if not (_ok(delta) and delta > 0):
-        raise FormatError("COSMOS sampling interval (real 62, ms) missing or not positive")
-    if values.size < 2:
-        raise FormatError(f"COSMOS channel of {values.size} samples")
 
+def _channel(text, ints, comments, delta: float, notes: list[str]):
+    """(station, network, location, channel, azimuth) from the <SCNL> comment and header."""
     station, network, location, scnl_channel = _names(text, comments)
     azimuth, vertical = _azimuth(ints, text, notes)
     if len(scnl_channel) == 3 and scnl_channel[2] in "NEZ123":
@@ -268,42 +266,58 @@ def _trace(values, text, ints, reals, comments, unit_name, unit_code):
                 f"<SCNL> channel {scnl_channel} and the header's orientation disagree: "
                 "the SCNL channel is used"
             )
-        channel = scnl_channel
         if scnl_channel[2] in "Z3":
             azimuth = None
-    elif vertical is None:
+        return station, network, location, scnl_channel, azimuth
+    if vertical is None:
         raise FormatError("COSMOS channel orientation unknown (integer header 54/55, line 9)")
-    else:
-        channel = channel_code(1.0 / delta, azimuth, vertical)
+    return station, network, location, channel_code(1.0 / delta, azimuth, vertical), azimuth
 
-    start, known = None, False
+
+def _start(ints, reals, notes: list[str]):
+    """The record start (integers 40-45, real 30), or None (noted)."""
+    from obspy import UTCDateTime
+
     date = [ints[39], ints[41], ints[42], ints[43], ints[44]]
-    if all(_ok(x) for x in date) and _ok(reals[29]):
-        try:
-            y, mo, d, h, mi = (int(x) for x in date)
-            start = UTCDateTime(y, mo, d, h, mi) + float(reals[29])
-            known = True
-        except (ValueError, TypeError) as exc:
-            notes.append(f"record start time in the header is invalid: {exc}")
-    else:
+    if not (all(_ok(x) for x in date) and _ok(reals[29])):
         notes.append("no record start time in the header (integers 40-45, real 30)")
+        return None
+    try:
+        y, mo, d, h, mi = (int(x) for x in date)
+        return UTCDateTime(y, mo, d, h, mi) + float(reals[29])
+    except (ValueError, TypeError) as exc:
+        notes.append(f"record start time in the header is invalid: {exc}")
+        return None
 
+
+def _event(text, reals) -> dict | None:
+    if not (_ok(reals[9]) and _ok(reals[10])):
+        return None
+    return event_dict(
+        time=_origin(text),
+        latitude=float(reals[9]),
+        longitude=float(reals[10]),
+        depth_km=float(reals[11]) if _ok(reals[11]) else None,
+        magnitude=float(reals[12]) if _ok(reals[12]) else None,
+    )
+
+
+def _trace(values, text, ints, reals, comments, unit_name, unit_code):
+    notes: list[str] = []
+    stage = _stage(text, ints, notes)
+    factor, scale = _scale(ints, reals, unit_name, unit_code, notes)
+    delta = reals[61] * 1e-3 if _ok(reals[61]) else math.nan
+    if not (_ok(delta) and delta > 0):
+        raise FormatError("COSMOS sampling interval (real 62, ms) missing or not positive")
+    if values.size < 2:
+        raise FormatError(f"COSMOS channel of {values.size} samples")
+    station, network, location, channel, azimuth = _channel(text, ints, comments, delta, notes)
+    start = _start(ints, reals, notes)
     coords = None
     if _ok(reals[0]) and _ok(reals[1]):
         coords = (reals[0], reals[1], reals[2] if _ok(reals[2]) else math.nan)
     peak = reals[63]
     peak_text = _stated_peak_text(text)
-    header_peak = abs(peak) * factor if _ok(peak) else None
-    atol = half_unit(peak_text) * factor if peak_text else 0.0
-    event = None
-    if _ok(reals[9]) and _ok(reals[10]):
-        event = event_dict(
-            time=_origin(text),
-            latitude=float(reals[9]),
-            longitude=float(reals[10]),
-            depth_km=float(reals[11]) if _ok(reals[11]) else None,
-            magnitude=float(reals[12]) if _ok(reals[12]) else None,
-        )
     return make_trace(
         values * factor,
         network=network,
@@ -316,13 +330,13 @@ def _trace(values, text, ints, reals, comments, unit_name, unit_code):
         agency=AGENCY,
         processing=stage,
         scale=scale,
-        header_peak=header_peak,
-        header_peak_atol=atol,
+        header_peak=abs(peak) * factor if _ok(peak) else None,
+        header_peak_atol=half_unit(peak_text) * factor if peak_text else 0.0,
         header_peak_source="real header 64 (peak of the channel)",
         coordinates=coords,
-        header_event=event,
-        start_time_known=known,
-        start_time_source="integer header 40-45 and real header 30" if known else "",
+        header_event=_event(text, reals),
+        start_time_known=start is not None,
+        start_time_source="integer header 40-45 and real header 30" if start is not None else "",
         azimuth=azimuth,
         notes=notes,
         extra={"stated_npts": int(values.size), "record_length_s": _f(reals[62])},

@@ -106,13 +106,8 @@ def _field_text(lines: list[str], first: int, index: int, per_line: int, width: 
     return line[k * width : (k + 1) * width].strip()
 
 
-def read(path: str | Path) -> Stream:
-    """Stream of one SMC acceleration time series in m s-2 (module docstring)."""
-    from obspy import Stream
-
-    from ._common import check_sampling_rate
-
-    lines = read_lines(path, NAME)
+def _kind(lines: list[str]) -> str:
+    """The processing stage line 1 names; NotATimeSeries for velocity, spectra..."""
     if len(lines) < _HEADER_LINES:
         raise FormatError(
             f"SMC header of {len(lines)} lines is cut short: the format has {TEXT_LINES} text, "
@@ -126,7 +121,11 @@ def read(path: str | Path) -> Stream:
         raise FormatError("SMC line 1 says the data type is UNKNOWN: not known to be acceleration")
     if kind not in ("uncorrected", "corrected"):
         raise NotATimeSeries(f"SMC file of {kind}, not an acceleration time series")
+    return kind
 
+
+def _headers(lines: list[str]):
+    """(integers, reals, index of the first real line, of the line after them); nulls NaN."""
     count, per_line, width = INTEGERS
     ints, n_int = fixed_width(lines[TEXT_LINES:], count, width, per_line, "SMC integer header")
     if not np.all(ints == np.round(ints)):
@@ -139,23 +138,24 @@ def read(path: str | Path) -> Stream:
     ints = np.where(ints == int_null, np.nan, ints)
     reals = np.where(np.isclose(reals, real_null, rtol=1e-6, atol=0.0), np.nan, reals)
     reals[0] = real_null
+    return ints, reals, first_real, first_real + n_real
+
+
+def _counts(lines: list[str], ints, reals, body_start: int, path) -> tuple[int, int, float]:
+    """(comment lines, samples, samples per second), each checked against the file."""
+    from ._common import check_sampling_rate
 
     n_comments, npts = ints[15], ints[16]
-    body_start = first_real + n_real
     if not (math.isfinite(n_comments) and 0 <= n_comments <= len(lines) - body_start):
         raise FormatError(
             f"SMC integer header 16 states {n_comments:g} comment lines; the file has "
             f"{len(lines) - body_start} lines after its headers (cut short?)"
         )
-    n_comments = int(n_comments)
-    block = lines[body_start : body_start + n_comments]
-    comments = [ln.strip().lstrip("|").strip() for ln in block]
     if not (math.isfinite(npts) and 2 <= npts <= MAX_SAMPLES):
         raise FormatError(
             f"SMC integer header 17 states {npts:g} samples; a time series has 2 to "
             f"{MAX_SAMPLES} (corrupt header?)"
         )
-    npts = int(npts)
     rate = reals[1]
     if not math.isfinite(rate):
         raise FormatError(
@@ -166,9 +166,12 @@ def read(path: str | Path) -> Stream:
         check_sampling_rate(float(rate), f"SMC real header 2 of {Path(path).name}")
     except ValueError as exc:
         raise FormatError(str(exc)) from None
+    return int(n_comments), int(npts), float(rate)
 
-    per_line, width = HIGH_PRECISION_FORMAT if ints[46] == 8 else DATA_FORMAT
-    data_start = body_start + n_comments
+
+def _samples(lines: list[str], data_start: int, npts: int, high_precision: bool):
+    """The ``npts`` samples from ``data_start``: the last one whole, nothing after them."""
+    per_line, width = HIGH_PRECISION_FORMAT if high_precision else DATA_FORMAT
     what = f"SMC samples at line {data_start + 1}"
     values, used = fixed_width(lines[data_start:], npts, width, per_line, what)
     last = lines[data_start + used - 1]
@@ -183,13 +186,39 @@ def read(path: str | Path) -> Stream:
             f"SMC file goes on after the {npts} samples integer header 17 states (line "
             f"{data_start + used + extra[0] + 1}): a wrong sample count?"
         )
-    finite(values, what)
+    return finite(values, what)
+
+
+def _event(reals) -> dict | None:
+    mags = [(reals[k], name) for k, name in ((5, "Mw"), (6, "Ms"), (7, "ML"))]
+    mag = next(((m, name) for m, name in mags if math.isfinite(m)), (None, None))
+    if not (math.isfinite(reals[2]) and math.isfinite(reals[3])):
+        return None
+    return event_dict(
+        latitude=float(reals[2]),
+        longitude=float(reals[3]),
+        depth_km=float(reals[4]) if math.isfinite(reals[4]) else None,
+        magnitude=None if mag[0] is None else float(mag[0]),
+        magnitude_type=mag[1],
+    )
+
+
+def read(path: str | Path) -> Stream:
+    """Stream of one SMC acceleration time series in m s-2 (module docstring)."""
+    from obspy import Stream
+
+    lines = read_lines(path, NAME)
+    kind = _kind(lines)
+    ints, reals, first_real, body_start = _headers(lines)
+    n_comments, npts, rate = _counts(lines, ints, reals, body_start, path)
+    block = lines[body_start : body_start + n_comments]
+    comments = [ln.strip().lstrip("|").strip() for ln in block]
+    values = _samples(lines, body_start + n_comments, npts, ints[46] == 8)
 
     notes: list[str] = []
     factor = ACCELERATION_UNITS["cm/s2"]
     azimuth, vertical = _orientation(ints, notes)
     start, known = _start(ints, notes)
-    coords = _station(reals)
     if ints[17] == 1:
         notes.append("integer header 18: the agency flags a problem with this record")
     if math.isfinite(ints[18]):
@@ -198,19 +227,7 @@ def read(path: str | Path) -> Stream:
     if not re.fullmatch(r"[A-Za-z0-9]{1,5}", station):
         station = str(int(ints[29])) if math.isfinite(ints[29]) else ""
     peaks = [(reals[k], _field_text(lines, first_real, k, *REALS[1:])) for k in (29, 31)]
-    peaks = [(abs(v), text) for v, text in peaks if math.isfinite(v)]
-    peak = max(peaks, default=None)
-    mags = [(reals[k], name) for k, name in ((5, "Mw"), (6, "Ms"), (7, "ML"))]
-    mag = next(((m, name) for m, name in mags if math.isfinite(m)), (None, None))
-    event = None
-    if math.isfinite(reals[2]) and math.isfinite(reals[3]):
-        event = event_dict(
-            latitude=float(reals[2]),
-            longitude=float(reals[3]),
-            depth_km=float(reals[4]) if math.isfinite(reals[4]) else None,
-            magnitude=None if mag[0] is None else float(mag[0]),
-            magnitude_type=mag[1],
-        )
+    peak = max(((abs(v), text) for v, text in peaks if math.isfinite(v)), default=None)
     return Stream(
         [
             make_trace(
@@ -218,8 +235,8 @@ def read(path: str | Path) -> Stream:
                 network="",
                 station=station,
                 location="",
-                channel=channel_code(float(rate), azimuth, vertical),
-                delta=1.0 / float(rate),
+                channel=channel_code(rate, azimuth, vertical),
+                delta=1.0 / rate,
                 starttime=start,
                 fmt=NAME,
                 agency=AGENCY,
@@ -228,8 +245,8 @@ def read(path: str | Path) -> Stream:
                 header_peak=None if peak is None else float(peak[0]) * factor,
                 header_peak_atol=0.0 if peak is None else half_unit(peak[1]) * factor,
                 header_peak_source="real header 30 and 32 (maximum and minimum)",
-                coordinates=coords,
-                header_event=event,
+                coordinates=_station(reals),
+                header_event=_event(reals),
                 start_time_known=known,
                 start_time_source="integer header 2-7 (year, day, hour, minute, s, ms)"
                 if known
