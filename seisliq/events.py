@@ -1,7 +1,8 @@
 """Earthquakes: the one catalog reader of seisliq, and the event ↔ record match.
 
-``read_catalog`` serves the records (a list of :class:`Event`) and the catalogs
-(:func:`seisliq.catalogs.events.read_events` turns it into a table).
+:func:`read_events` serves the records (a list of :class:`Event`) and the catalogs
+(:func:`seisliq.catalogs.events.read_event_table` turns it into a table). ``read_catalog`` is
+its old name (issue 23: one name per concept), kept for one release.
 
 Sources, in the order a record uses them: events of catalogs the user gives or that lie in the
 record's own folder (QuakeML via ``obspy.read_events``, ComCat-style CSV, gmprocess
@@ -40,6 +41,7 @@ __all__ = [
     "events_from_obspy",
     "match_event",
     "read_catalog",
+    "read_events",
     "short_event_id",
 ]
 
@@ -487,7 +489,7 @@ def _csv_number(row: dict, column: str) -> float:
         raise ValueError(f"{column} is not a number: {value!r}") from None
 
 
-def read_catalog(path: str | Path, memory: int | None = None) -> list[Event]:
+def read_events(path: str | Path, memory: int | None = None) -> list[Event]:
     """Events of a catalog file: QuakeML, CSV (time, latitude, longitude, depth [km], mag,
     magType, id), gmprocess ``event.json`` or ComCat GeoJSON. ValueError when unreadable, when
     an event is out of its domains (naming the event and the field), when two events share an
@@ -514,16 +516,21 @@ def read_catalog(path: str | Path, memory: int | None = None) -> list[Event]:
             raise ValueError(f"event JSON {path}: {exc}") from None
         except RecursionError:
             raise ValueError(f"event JSON {path}: nested too deeply to be a catalog") from None
-    from obspy import read_events
+    # ObsPy (about 0.5 s to import) only for a QuakeML file: the maps import this module
+    from obspy import read_events as read_quakeml
 
     from ._xml import check_xml
 
     check_xml(path, f"catalog {path}")
     try:
-        catalog = read_events(str(path))
+        catalog = read_quakeml(str(path))
     except Exception as exc:  # ObsPy raises TypeError/ValueError/XML errors
         raise ValueError(f"catalog {path} is not QuakeML, CSV or JSON: {exc}") from exc
     return events_from_obspy(catalog, str(path))
+
+
+#: The old name of :func:`read_events` (issue 23), deprecated: kept for one release.
+read_catalog = read_events
 
 
 def _rank(event: Event, r_km: float | None) -> float:

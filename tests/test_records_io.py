@@ -16,7 +16,7 @@ from seisliq.records import (
     UserUnits,
     match_event,
     process_records,
-    read_catalog,
+    read_events,
     read_folder,
 )
 from seisliq.records._obspy import obspy
@@ -204,17 +204,34 @@ def _event_files(tmp_path):
 
 
 def test_catalog_formats_agree(tmp_path):
-    got = [read_catalog(p)[0] for p in _event_files(tmp_path)]
+    got = [read_events(p)[0] for p in _event_files(tmp_path)]
     for ev in got:
         assert ev.time == T0
         assert (ev.latitude, ev.longitude, ev.depth_km, ev.magnitude) == (35.1, -117.1, 8.0, 6.5)
         assert ev.magnitude_type.lower() == "mw"
 
 
+def test_one_name_per_concept_events_and_event_tables(tmp_path):
+    # issue 23: seisliq.events.read_events gives Event objects, catalogs.events.read_event_table
+    # the table of the same file; the old names (read_catalog, catalogs' read_events) are the
+    # same functions for one release
+    from seisliq import events
+    from seisliq.catalogs import events as catalog_events
+
+    path = _event_files(tmp_path)[1]
+    (ev,) = events.read_events(path)
+    table = catalog_events.read_event_table(path)
+    assert list(table["event_id"]) == [ev.id]
+    assert table["lat"].iloc[0] == ev.latitude == 35.1
+    assert table["magnitude"].iloc[0] == ev.magnitude == 6.5
+    assert events.read_catalog is events.read_events
+    assert catalog_events.read_events is catalog_events.read_event_table
+
+
 def test_csv_catalog_without_time_names_the_column(tmp_path):
     (tmp_path / "bad.csv").write_text("lat,lon\n1,2\n")
     with pytest.raises(ValueError, match="'time'"):
-        read_catalog(tmp_path / "bad.csv")
+        read_events(tmp_path / "bad.csv")
 
 
 def test_match_rejects_an_event_whose_waves_cannot_be_in_the_record():

@@ -14,24 +14,25 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..events import read_events as _read_event_list
 from ..geo import epicentral_km
 
-__all__ = ["attach_events", "read_events"]
+__all__ = ["attach_events", "read_event_table", "read_events"]
 
 _EVENT_COLUMNS = ("event_id", "time", "lat", "lon", "depth_km", "magnitude", "magnitude_type")
 
 
-def read_events(path: str | os.PathLike) -> pd.DataFrame:
-    """Read an event list: QuakeML (``obspy.read_events``), a ComCat CSV, or an ``event.json``.
+def read_event_table(path: str | os.PathLike) -> pd.DataFrame:
+    """The event table of a file: QuakeML (``obspy.read_events``), a ComCat CSV, or an
+    ``event.json``; one row per event (the list of :class:`seisliq.events.Event` is
+    :func:`seisliq.events.read_events`).
 
-    Parsing is :func:`seisliq.events.read_catalog` (also ComCat GeoJSON); the format is chosen
+    Parsing is :func:`seisliq.events.read_events` (also ComCat GeoJSON); the format is chosen
     by suffix: ``.csv`` ComCat-style, ``.json``/``.geojson`` gmprocess or ComCat, anything else
     QuakeML. Times are UTC (naive datetime64), depths in km (QuakeML metres converted).
     Ranges are checked: latitude in [-90, 90], longitude in [-180, 180], depth in [-10, 800] km
     (ComCat has negative depths above sea level).
     """
-    from ..events import read_catalog
-
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"event file not found: {path}")
@@ -45,7 +46,7 @@ def read_events(path: str | os.PathLike) -> pd.DataFrame:
             "magnitude": np.nan if e.magnitude is None else e.magnitude,
             "magnitude_type": e.magnitude_type or "",
         }
-        for e in read_catalog(path)
+        for e in _read_event_list(path)
     ]
     events = pd.DataFrame(rows, columns=_EVENT_COLUMNS)
     events["time"] = events["time"].astype("datetime64[ns]")
@@ -58,6 +59,11 @@ def read_events(path: str | os.PathLike) -> pd.DataFrame:
                 f"{events[col].iloc[i]} out of range [{low}, {high}]"
             )
     return events
+
+
+#: The old name of :func:`read_event_table` (issue 23: it returns a table, not events),
+#: deprecated: kept for one release.
+read_events = read_event_table
 
 
 def attach_events(

@@ -8,7 +8,7 @@ duration; :mod:`~seisliq.records.compare` checks them against the paper's eqs 1,
 :class:`RecordsRequest` (what ``seisliq records`` asks) and writes them.
 """
 
-from ..events import Event, match_event, read_catalog
+from ..events import Event, match_event, read_catalog, read_events
 from . import _obspy  # noqa: F401  (first: ObsPy with its import-time warning filtered)
 from .batch import BatchResult, process_records, record_metrics, write_csv
 from .compare import compare_with_theory
@@ -35,6 +35,7 @@ __all__ = [
     "match_event",
     "process_records",
     "read_catalog",
+    "read_events",
     "read_folder",
     "record_metrics",
     "run_records",

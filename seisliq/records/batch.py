@@ -21,7 +21,7 @@ from .. import theory
 from .._checks import renamed_keywords
 from .._io import atomic_write
 from ..constants import G
-from ..events import Event, read_catalog
+from ..events import Event, read_events
 from ..materials import Soil
 from .compare import compare_with_theory, sinking_columns
 from .formats import read_waveforms
@@ -392,7 +392,7 @@ def _given_events(events, catalogs, budget: int) -> list[Event]:
     """The events given for every record (in code and in catalog files), once per id."""
     found = list(events or [])
     for cat in catalogs:
-        found += read_catalog(cat, memory=budget)  # one that fails is an error
+        found += read_events(cat, memory=budget)  # one that fails is an error
     return _one_event_per_id(found)
 
 

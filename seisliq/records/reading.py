@@ -25,7 +25,7 @@ import numpy as np
 from obspy import read_inventory
 
 from .._xml import check_xml
-from ..events import Event, read_catalog
+from ..events import Event, read_events
 from .event_check import EventCheck, assign_event
 from .formats import SAMPLING_RATE_RANGE_HZ, TRUNCATION_NOTE, check_sampling_rate, read_waveforms
 from .headers import POSITION_NOTE, header_coords, header_event, inventory_coords
@@ -154,7 +154,7 @@ def read_metadata(path: Path, memory: int | None = None) -> tuple[str, object]:
                 return "inventory", read_inventory(str(path))
         except Exception:  # not StationXML: try QuakeML below
             pass
-    events = read_catalog(path, memory=memory)
+    events = read_events(path, memory=memory)
     if not events:
         raise ValueError("no earthquake in it (not an event catalog)")
     return "events", events
