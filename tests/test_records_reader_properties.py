@@ -309,3 +309,96 @@ def test_each_template_is_claimed_by_its_own_sniffer_only(templates, fmt):
     for variant in (data, data.replace(b"\n", b"\r\n")):
         head = variant[: readers.SNIFF_BYTES]
         assert [r.name for r in readers.READERS if r.sniff(head)] == [fmt]
+
+
+# ------------------------------------------------- variants of other events' files (issue 26)
+def _spaced(words: list[str], gaps: list[int], upper: list[bool]) -> str:
+    return "".join(
+        (w.upper() if up else w.lower()) + " " * g
+        for w, g, up in zip(words, gaps, upper, strict=True)
+    ).rstrip()
+
+
+@PROPERTY
+@given(data=st.data())
+def test_geonet_interval_line_in_any_wording_spacing_and_case(templates, workdir, data):
+    from records_templates import geonet_v1a_from_v2a
+
+    v2a = _template(templates, "GEONET").decode("latin-1")
+    reference = _summary(_read(workdir, "GEONET", geonet_v1a_from_v2a(v2a).encode("latin-1")))
+    unit = data.draw(
+        st.sampled_from([("0.020", "s"), ("0.02", "sec"), ("20", "ms"), ("0.0200", "seconds")])
+    )
+    words = data.draw(
+        st.sampled_from(
+            [
+                [
+                    "Raw",
+                    "readings",
+                    "in",
+                    "units",
+                    "of",
+                    "1.00",
+                    "mm/s/s",
+                    "at",
+                    "intervals",
+                    "of",
+                    *unit,
+                ],
+                ["Uncorrected", "data", "at", *unit, "intervals"],
+            ]
+        )
+    )
+    gaps = data.draw(st.lists(st.integers(1, 4), min_size=len(words), max_size=len(words)))
+    upper = data.draw(st.lists(st.booleans(), min_size=len(words), max_size=len(words)))
+    line = _spaced(words, gaps, upper)
+    lines = geonet_v1a_from_v2a(v2a).split("\n")
+    for k, text in enumerate(lines):
+        if "at intervals of" in text:
+            lines[k] = line
+    assert _summary(_read(workdir, "GEONET", "\n".join(lines).encode("latin-1"))) == reference
+
+
+@PROPERTY
+@given(mutation=_mutation())
+def test_mutated_geonet_v1a_gives_a_record_or_one_reason(templates, workdir, mutation):
+    from records_templates import geonet_v1a_from_v2a
+
+    data = geonet_v1a_from_v2a(_template(templates, "GEONET").decode("latin-1")).encode("latin-1")
+    kind, params = mutation
+    stream, _ = _outcome(workdir, "GEONET", _mutate(data, kind, params))
+    if stream is None or kind == "byte" or _cut_noted(stream):
+        return
+    assert _summary(stream) == _summary(_read(workdir, "GEONET", data)), (kind, params)
+
+
+@PROPERTY
+@given(data=st.data())
+def test_renadic_channel_lines_in_any_spacing_case_and_spelling(templates, workdir, data):
+    raw = _template(templates, "RENADIC").decode("latin-1")  # channel 1: EW
+    reference = _summary(_read(workdir, "RENADIC", raw.encode("latin-1")))
+    label = data.draw(st.sampled_from(["CHAN", "chan", "Chan", "CHANNEL", "CHAN."]))
+    code = data.draw(st.sampled_from(["EW", "E-W", "e/w", "E", "090", "90", "N90E", "n 90 e"]))
+    before, after = data.draw(st.integers(0, 3)), data.draw(st.integers(0, 3))
+    line = f"{label}{' ' * (before + (label[-1] != '.'))}1{' ' * after}: {code}"
+    if " " in code.strip():  # a bearing with blanks is one word only after the colon
+        code = code.replace(" ", "")
+        line = f"{label} 1{' ' * after}: {code}"
+    text = raw.replace("CHAN  1: EW", line, 1)
+    assert _summary(_read(workdir, "RENADIC", text.encode("latin-1"))) == reference
+
+
+@PROPERTY
+@given(data=st.data())
+def test_cwb_keys_in_any_case_and_inner_spacing(workdir, data):
+    rows = [(x, -0.5 * x, 0.25 * x) for x in _WAVE]
+    text = cwb_text(rows=rows)
+    reference = _summary(_read(workdir, "CWB", text.encode()))
+    lines = text.split("\n")
+    for k, line in enumerate(lines):
+        m = re.match(r"^#([A-Za-z]+)(\S*?):", line)
+        if m and m.group(1) not in ("Earthquake", "Station", "Data"):
+            key = m.group(1)
+            key = key.upper() if data.draw(st.booleans()) else key.lower()
+            lines[k] = f"#{' ' * data.draw(st.integers(0, 2))}{key}{m.group(2)} :{line[m.end() :]}"
+    assert _summary(_read(workdir, "CWB", "\n".join(lines).encode())) == reference
