@@ -17,7 +17,8 @@ which seisliq's GMM loader does not give), and the same job through
 
 Sections
 --------
-verify   per model and level p: the sites where the classical rate expects >= N events in the
+verify   (also on the job's own three-GMM logic tree, its Zhao realization, full runs only)
+         per model and level p: the sites where the classical rate expects >= N events in the
          run (N = 400: a Poisson error <= 5 %; smoke 50), seisliq's rate λ(p) that P(liq) > p
          beside the engine's N/E, the Monte-Carlo error (Poisson √N / E, and from the scatter
          of 20 batches of years), and z = (engine - seisliq) / error; also the rate of
@@ -64,7 +65,7 @@ def _quiet():
     logging.disable(logging.WARNING)
 
 
-def _compare(truncation: float, ses: int, n_min: int) -> dict:
+def _compare(truncation: float, ses: int, n_min: int, shipped: bool = False) -> dict:
     from seisliq.hazard.secondary import from_engine_job, secondary_hazard
     from seisliq.hazard.secondary_check import cali_job, engine_event_based, event_rates
 
@@ -77,14 +78,18 @@ def _compare(truncation: float, ses: int, n_min: int) -> dict:
         minimum_intensity_g=job.minimum_intensity_g,
     )  # fmt: skip
     t_seisliq = time.perf_counter() - t0
-    run = engine_event_based(cali_job(), ses=ses, perils=MODELS, gmm={TRT: GMM},
-                             truncation=truncation)  # fmt: skip
+    # shipped: the job's own three-GMM logic tree in the engine, its Zhao realization compared
+    # (events fall on the realizations uniformly at random, each getting ses years' worth)
+    rlz = list(job.settings.gmm[TRT]).index(GMM) if shipped else None
+    run = engine_event_based(cali_job(), ses=ses, perils=MODELS,
+                             gmm=None if shipped else {TRT: GMM},
+                             truncation=None if shipped else truncation)  # fmt: skip
     if not np.allclose(run["lon"], job.sites.lon) or not np.allclose(run["lat"], job.sites.lat):
         raise RuntimeError("the engine's sites are not seisliq's, in order")
     years = run["effective_years"]
     out = {"ds": ds, "run": run, "t_seisliq": t_seisliq, "years": years, "mc": {}}
     for name in MODELS:
-        out["mc"][name] = event_rates(run, f"{name}_LiqProb", LEVELS)
+        out["mc"][name] = event_rates(run, f"{name}_LiqProb", LEVELS, rlz=rlz)
     out["n_min"] = n_min
     return out
 
@@ -216,6 +221,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         res["rows"] = verify(res, title)
         passes.append((title, res))
     speed(passes, ses)
+    if not args.smoke:
+        title = f"the job's own GMM logic tree (3 GMMs), its {GMM} realization"
+        res = _compare(0.0, ses, n_min, shipped=True)
+        verify(res, title)
+        print(f"\n(engine: {res['run']['events']:,} events over its 3 realizations, "
+              f"{res['run']['seconds']:.2f} s)")  # fmt: skip
     return 0
 
 

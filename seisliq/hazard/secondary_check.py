@@ -231,8 +231,9 @@ def event_rates(
     count = np.stack([np.bincount(sid, weights=(p > q), minlength=n) for q in lv], axis=1)
     if not (isinstance(batches, int) and batches >= 2):
         raise ValueError(f"batches out of domain: allowed a whole number >= 2, got {batches!r}")
-    year = gmf["year"].to_numpy().astype(np.int64) - 1
-    b = np.minimum(year * batches // max(int(years), 1), batches - 1)
+    span = max(int(years), 1)  # realization r's events fall in years r span + 1 .. (r + 1) span
+    year = (gmf["year"].to_numpy().astype(np.int64) - 1) % span
+    b = np.minimum(year * batches // span, batches - 1)
     per = np.zeros((batches, n, lv.size))
     for j, q in enumerate(lv):
         hit = p > q
