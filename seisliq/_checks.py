@@ -13,6 +13,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .constants import MIN_DENSITY
+
 Errors = Literal["raise", "nan"]
 Float = float | NDArray[np.float64]
 
@@ -114,8 +116,6 @@ def density_checks(**densities: ArrayLike) -> dict[str, tuple[NDArray[np.bool_],
     The pore-fluid density ``rho_w`` may also be exactly 0: a dry medium, whose threshold is the
     paper's dry one (Γ_L = μ); values between 0 and 50 are still refused as g cm-3.
     """
-    from .constants import MIN_DENSITY
-
     out = {}
     for name, value in densities.items():
         v = np.asarray(value)
@@ -126,6 +126,17 @@ def density_checks(**densities: ArrayLike) -> dict[str, tuple[NDArray[np.bool_],
             allowed = f"0 (dry, no pore fluid) or {allowed}"
         out[name] = (mask, allowed)
     return out
+
+
+def grain_density_checks(rho_g: ArrayLike, rho_w: ArrayLike) -> dict:
+    """:func:`density_checks` of the grain and pore-fluid densities, grains also no lighter
+    than the fluid (they would float: no threshold of the paper applies)."""
+    checks = density_checks(rho_w=rho_w, rho_g=rho_g)
+    checks["rho_g"] = (
+        checks["rho_g"][0] | (np.asarray(rho_g) < np.asarray(rho_w)),
+        f"{checks['rho_g'][1]} and >= rho_w (grains lighter than the fluid float)",
+    )
+    return checks
 
 
 #: Elements per block in :func:`blockwise`: 32768 float64 (256 KiB) keep a kernel's working set

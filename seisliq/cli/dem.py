@@ -144,7 +144,8 @@ def _show(args: argparse.Namespace) -> int:
 
     import xarray as xr
 
-    from seisliq.dem.output import atomic_write, check_output_path
+    from seisliq._io import atomic_write
+    from seisliq.dem.output import check_output_path
     from seisliq.plot.dem import plot_run, snapshot_index
 
     path = Path(args.result)

@@ -176,7 +176,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def _phase(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from seisliq.dem.output import atomic_write
+    from seisliq._io import atomic_write
     from seisliq.dem.phase import phase_lines, regime_counts
     from seisliq.dem.sweep import read_results
     from seisliq.plot.dem_phase import plot_phase

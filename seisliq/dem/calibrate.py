@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from .._io import atomic_write
 from ..materials import Soil
-from .output import atomic_write
 from .scene import Scene
 from .threshold import Onset, find_onset
 

@@ -8,20 +8,15 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._io import atomic_write as _atomic_write
+from .._io import atomic_write
+from ..grids import cf
 
-__all__ = ["atomic_write", "check_output_path", "write_json", "write_netcdf"]
-
-
-def atomic_write(path: str | Path, write: Callable[[str], object]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it onto ``path``."""
-    _atomic_write(Path(path), write)
+__all__ = ["check_output_path", "write_json", "write_netcdf"]
 
 
 def check_output_path(path: str | Path, what: str) -> Path:
@@ -53,14 +48,16 @@ def check_output_path(path: str | Path, what: str) -> Path:
 
 
 def write_netcdf(ds, path: str | Path) -> None:
-    """Write a run dataset to netCDF atomically (temp file in the same folder, then rename)."""
+    """Write a run dataset through the one netCDF writer (:func:`seisliq.grids.cf.write_netcdf`:
+    atomic, compressed), its bool attributes as 0/1 and its None attributes left out (netCDF
+    has neither)."""
     clean = ds.copy()
     for k, v in list(clean.attrs.items()):
         if isinstance(v, bool):
             clean.attrs[k] = int(v)
         elif v is None:
             del clean.attrs[k]
-    atomic_write(Path(path), lambda tmp: clean.to_netcdf(tmp, engine="netcdf4"))
+    cf.write_netcdf(clean, path)
 
 
 def write_json(summary: dict[str, Any], path: str | Path) -> None:

@@ -31,10 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_write
 from .engine import Engine, Physics, engine_bytes, intruder_capacity
 from .fluid import configure
 from .observables import surface_height
-from .output import atomic_write, check_output_path
+from .output import check_output_path
 from .scene import Scene
 
 __all__ = [

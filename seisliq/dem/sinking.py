@@ -34,8 +34,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._io import atomic_write
 from .observables import isostatic_immersed_area, segment_area, surface_height
-from .output import atomic_write
 from .scene import Scene
 from .sweep.grid import scene_for_water
 

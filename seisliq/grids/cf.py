@@ -289,7 +289,8 @@ def encoding_for(ds: xr.Dataset, chunks: tuple[int, int] = (256, 256), complevel
         else:
             enc[name] = {"_FillValue": None}
     for c in ("lat", "lon"):
-        enc[c] = {"_FillValue": None}
+        if c in ds.variables:  # a map's axes (another Dataset, e.g. a DEM run, has none)
+            enc[c] = {"_FillValue": None}
     return enc
 
 

@@ -29,7 +29,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._checks import Errors, Float, as_float64, density_checks, domain, finish
+from .._checks import (
+    Errors,
+    Float,
+    as_float64,
+    density_checks,
+    domain,
+    finish,
+    grain_density_checks,
+)
 from ..constants import RHO_W, WATER_VISCOSITY
 
 __all__ = [
@@ -48,15 +56,6 @@ def _porosity_check(phi, closed: bool = False):
     if closed:
         return {"porosity": ((phi <= 0) | (phi > 1), "in (0, 1]")}
     return {"porosity": ((phi <= 0) | (phi >= 1), "in (0, 1)")}
-
-
-def _grain_checks(rho_g, rho_w):
-    checks = density_checks(rho_w=rho_w, rho_g=rho_g)
-    checks["rho_g"] = (
-        checks["rho_g"][0] | (rho_g < rho_w),
-        f"{checks['rho_g'][1]} and >= rho_w (grains lighter than the fluid float)",
-    )
-    return checks
 
 
 def kozeny_carman(diameter: ArrayLike, porosity: ArrayLike, *, errors: Errors = "raise") -> Float:
@@ -180,7 +179,7 @@ def gamma_l_drag(
     bad = domain(
         errors,
         mu=((mu < 0) | (mu == np.inf), "finite and >= 0"),
-        **_grain_checks(rho_g, rho_w),
+        **grain_density_checks(rho_g, rho_w),
         **_porosity_check(phi),
         frequency_ratio=(x < 0, ">= 0 (inf: the water stays at rest)"),
     )

@@ -13,11 +13,11 @@ from .._checks import (
     density_checks,
     domain,
     finish,
+    grain_density_checks,
 )
 from ..constants import (
     RHO_W,
 )
-from .thresholds import _grain_checks
 
 __all__ = [
     "building_sinking",
@@ -102,7 +102,7 @@ def immersed_granular_fraction(
     if variant not in ("paper", "archimedes"):
         raise ValueError(f"variant must be 'paper' or 'archimedes', got {variant!r}")
     rho_b, rho_g, phi, rho_w = as_float64(rho_b=rho_b, rho_g=rho_g, porosity=porosity, rho_w=rho_w)
-    checks = _grain_checks(rho_g, rho_w)
+    checks = grain_density_checks(rho_g, rho_w)
     if variant == "archimedes":
         checks["rho_g"] = (checks["rho_g"][0] | (rho_g == rho_w), "> rho_w")
     bad = domain(

@@ -17,6 +17,7 @@ from .._checks import (
     density_checks,
     domain,
     finish,
+    grain_density_checks,
     renamed_keywords,
 )
 from ..constants import (
@@ -64,15 +65,6 @@ def _mu_check(mu):
     return {"mu": ((mu < 0) | (mu == np.inf), "finite and >= 0")}
 
 
-def _grain_checks(rho_g, rho_w):
-    checks = density_checks(rho_w=rho_w, rho_g=rho_g)
-    checks["rho_g"] = (
-        checks["rho_g"][0] | (rho_g < rho_w),
-        f"{checks['rho_g'][1]} and >= rho_w (grains lighter than the fluid float)",
-    )
-    return checks
-
-
 def gamma_l(
     mu: ArrayLike, rho_g: ArrayLike, rho_w: ArrayLike = RHO_W, *, errors: Errors = "raise"
 ) -> Float:
@@ -96,7 +88,7 @@ def gamma_l(
     The paper, section 4.1, eq (1a); section 4.4, eq (3b) for a clear-water layer above the bed.
     """
     mu, rho_g, rho_w = as_float64(mu=mu, rho_g=rho_g, rho_w=rho_w)
-    bad = domain(errors, **_mu_check(mu), **_grain_checks(rho_g, rho_w))
+    bad = domain(errors, **_mu_check(mu), **grain_density_checks(rho_g, rho_w))
     with np.errstate(invalid="ignore", divide="ignore"):
         return finish(mu * (rho_g - rho_w) / rho_g, bad)
 
@@ -144,7 +136,7 @@ def gamma_l_dry_layer(
     bad = domain(
         errors,
         **_mu_check(mu),
-        **_grain_checks(rho_g, rho_w),
+        **grain_density_checks(rho_g, rho_w),
     )
     # the kernel screens L and H for negative values while their blocks are in cache
     stats = {"L_min": np.inf, "H_min": np.inf}
@@ -204,7 +196,7 @@ def gamma_l_effective_stress(
     bad = domain(
         errors,
         **_mu_check(mu),
-        **_grain_checks(rho_g, rho_w),
+        **grain_density_checks(rho_g, rho_w),
         porosity=((phi < 0) | (phi > 1), "0 <= porosity <= 1"),
         water_table_depth=(L < 0, ">= 0 m"),
         layer_depth=(H < 0, ">= 0 m"),
@@ -257,7 +249,7 @@ def gamma_l_threshold(
         bad = domain(
             errors,
             **_mu_check(m),
-            **_grain_checks(rg, rw),
+            **grain_density_checks(rg, rw),
             water_table_depth=(L < 0, ">= 0 m"),
             layer_depth=(H < 0, ">= 0 m"),
         )

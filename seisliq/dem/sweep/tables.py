@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..output import atomic_write
+from ..._io import atomic_write
 
 __all__ = ["COLUMNS", "RENAMED_COLUMNS", "append_row", "read_results", "write_table_netcdf"]
 
