@@ -243,8 +243,24 @@ def test_wet_onset_at_the_similar_frequency(monkeypatch, tmp_path):
     assert wet[3] * f_wet == pytest.approx(0.2 * 5.0, rel=1e-12)  # a one-cycle ramp each
     assert (row["frequency"], row["wet_frequency"]) == (5.0, f_wet)
     assert row["ratio"] == pytest.approx(0.048, rel=1e-9)
-    with pytest.raises(ValueError, match="wet_frequency must be > 0"):
+    with pytest.raises(ValueError, match="wet_frequency must be a frequency > 0"):
         calibrate.calibrate(base, tmp_path / "r.csv", wet_frequency=0.0)
+    # "similar" (the rule `seisliq dem calibrate --wet-freq similar` used to hold) is the same f
+    tiny = tiny_scene()
+    f_sim = 5.0 * math.sqrt((tiny.grains.density - tiny.water.density) / tiny.grains.density)
+    assert calibrate.similar_frequency(5.0, tiny) == pytest.approx(f_sim, rel=1e-15)
+    calls.clear()
+    calibrate.calibrate(
+        base,
+        tmp_path / "r2.csv",
+        seeds=(1,),
+        wet="immersed",
+        wet_criterion="slip",
+        dry_criterion="slip",
+        wet_frequency="similar",
+        duration=2.0,
+    )
+    assert calls[1][1] == calibrate.similar_frequency(5.0, base)
 
 
 @pytest.mark.slow

@@ -7,7 +7,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 
@@ -257,18 +256,13 @@ def _bracket(text: str, name: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _wet_freq(args: argparse.Namespace, scene) -> float | None:
-    if args.wet_freq in (None, ""):
-        return None
-    if args.wet_freq == "similar":
-        rho_g, rho_w = scene.grains.density, scene.water.density
-        return float(args.freq * math.sqrt((rho_g - rho_w) / rho_g))
+def _wet_freq(text: str | None) -> float | str | None:
+    if text in (None, "", "similar"):
+        return text or None
     try:
-        return float(args.wet_freq)
+        return float(text)
     except ValueError:
-        raise ValueError(
-            f"wet-freq: {args.wet_freq!r} must be a frequency in Hz or 'similar'"
-        ) from None
+        raise ValueError(f"wet-freq: {text!r} must be a frequency in Hz or 'similar'") from None
 
 
 def _calibrate(args: argparse.Namespace) -> int:
@@ -295,7 +289,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         dry_criterion=args.dry_criterion,
         wet=args.wet,
         wet_criterion=args.wet_criterion,
-        wet_frequency=_wet_freq(args, scene),
+        wet_frequency=_wet_freq(args.wet_freq),
         dry_bracket=_bracket(args.dry_bracket, "dry-bracket"),
         sat_bracket=_bracket(args.sat_bracket, "sat-bracket"),
         log=_log,

@@ -44,6 +44,7 @@ __all__ = [
     "CAL_COLUMNS",
     "calibrate",
     "read_calibration",
+    "similar_frequency",
     "slip_profile",
     "soil_from_calibration",
     "write_calibration",
@@ -93,6 +94,14 @@ def _combine(values: Sequence[float], half_widths: Sequence[float]) -> tuple[flo
     return float(v.mean()), float(math.hypot(se, h.mean()))
 
 
+def similar_frequency(frequency: float, scene: Scene) -> float:
+    """The frequency at which a wet bed of ``scene`` has the dry bed's dimensionless
+    frequency f·sqrt(d/g_eff) at ``frequency`` [Hz]: with buoyancy g_eff = g (ρ_g − ρ_w)/ρ_g,
+    so f_wet = f·sqrt((ρ_g − ρ_w)/ρ_g) (the grains fall 4.6× slower in the paper's beads)."""
+    rho_g, rho_w = scene.grains.density, scene.water.density
+    return float(frequency * math.sqrt((rho_g - rho_w) / rho_g))
+
+
 def calibrate(
     base: Scene,
     results: str | Path,
@@ -110,7 +119,7 @@ def calibrate(
     dry_criterion: str = "accel",
     wet: str = "saturated",
     wet_criterion: str = "liquefied",
-    wet_frequency: float | None = None,
+    wet_frequency: float | str | None = None,
     log=None,
 ) -> list[dict[str, Any]]:
     """Measure dry and saturated onsets per material and seed; one row per material.
@@ -138,7 +147,8 @@ def calibrate(
                              buoyancy the grains fall 1/sqrt((ρ_g − ρ_w)/ρ_g) = 4.6× slower:
                              the wet bed at f·sqrt((ρ_g − ρ_w)/ρ_g) has the dry bed's
                              dimensionless frequency f·sqrt(d/g_eff). Its runs (and ramp) last
-                             the same number of cycles as the dry ones
+                             the same number of cycles as the dry ones; ``"similar"``
+                             gives that frequency (:func:`similar_frequency`)
 
     The runs of each material and seed go to their own table beside ``results``
     (``<stem>_mu<μ>_p<p>_seed<s>.csv``): a sweep table holds one scene.
@@ -153,9 +163,16 @@ def calibrate(
             "is noise), use wet_criterion='slip' with wet='immersed'"
         )
     say = log or (lambda m: None)
-    f_wet = float(frequency if wet_frequency is None else wet_frequency)
+    if wet_frequency == "similar":
+        wet_frequency = similar_frequency(frequency, base)
+    try:
+        f_wet = float(frequency if wet_frequency is None else wet_frequency)
+    except (TypeError, ValueError):
+        f_wet = math.nan
     if not (f_wet > 0 and math.isfinite(f_wet)):
-        raise ValueError(f"wet_frequency must be > 0 Hz, got {wet_frequency!r}")
+        raise ValueError(
+            f"wet_frequency must be a frequency > 0 Hz or 'similar', got {wet_frequency!r}"
+        )
     search = _Search(
         float(frequency),
         f_wet,
