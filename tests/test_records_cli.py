@@ -185,3 +185,17 @@ def test_a_request_refuses_before_reading(folder, tmp_path):
     with pytest.raises(ValueError, match="must be different files"):
         run_records(RecordsRequest([folder], tmp_path / "t.csv", report=tmp_path / "t.csv"))
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_every_request_field_is_an_option():
+    # the command fills every field of the request from its options, and nothing else
+    import dataclasses
+
+    from seisliq.cli import build_parser
+    from seisliq.cli.records import request_fields
+    from seisliq.records import RecordsRequest
+
+    args = build_parser().parse_args(["records", "x", "-o", "t.csv", "--units", "g"])
+    fields = request_fields(args)
+    assert set(fields) == {f.name for f in dataclasses.fields(RecordsRequest)}
+    assert (fields["units"], fields["soils"], fields["progress"]) == ("g", (), True)

@@ -86,42 +86,41 @@ def register(subparsers) -> None:
     p.set_defaults(handler=_run)
 
 
-def request_from_args(args):
-    """The :class:`seisliq.records.RecordsRequest` of the parsed options (the same fields)."""
-    # the library (ObsPy, SciPy, pandas: about 0.5 s to import) only when the command runs,
-    # so that `seisliq --help` stays fast
-    from seisliq.records import RecordsRequest
-
-    return RecordsRequest(
-        paths=args.paths,
-        output=args.output,
-        soils=args.soil or (),
-        mu=args.mu,
-        rho_g=args.rho_g,
-        events=args.events,
-        inventory=args.inventory,
-        units=args.units,
-        gain=args.gain,
-        highpass=args.highpass,
-        lowpass=args.lowpass,
-        frequency=args.frequency,
-        layer_depth=args.layer_depth,
-        threshold=args.threshold,
-        full_response=args.full_response,
-        memory=args.memory,
-        components=args.components,
-        report=args.report,
-        plots=args.plots,
-        progress=not args.no_progress,
-    )
+def request_fields(args) -> dict:
+    """The fields of a :class:`seisliq.records.RecordsRequest` from the parsed options (the
+    same names)."""
+    return {
+        "paths": args.paths,
+        "output": args.output,
+        "soils": args.soil or (),
+        "mu": args.mu,
+        "rho_g": args.rho_g,
+        "events": args.events,
+        "inventory": args.inventory,
+        "units": args.units,
+        "gain": args.gain,
+        "highpass": args.highpass,
+        "lowpass": args.lowpass,
+        "frequency": args.frequency,
+        "layer_depth": args.layer_depth,
+        "threshold": args.threshold,
+        "full_response": args.full_response,
+        "memory": args.memory,
+        "components": args.components,
+        "report": args.report,
+        "plots": args.plots,
+        "progress": not args.no_progress,
+    }
 
 
 def _run(args) -> int:
     """One library call (:func:`seisliq.records.run_records`: the tables), the figures when
     asked, the summary line."""
-    from seisliq.records import run_records  # the library: when the command runs (above)
+    # the library (ObsPy, SciPy, pandas: about 0.5 s to import) only when the command runs,
+    # so that `seisliq --help` stays fast
+    from seisliq import records
 
-    run = run_records(request_from_args(args))
+    run = records.run_records(records.RecordsRequest(**request_fields(args)))
     if run.plots is not None:
         # matplotlib (an optional heavy dependency of a run): only with --plots
         from seisliq.plot.records import write_figures
