@@ -228,6 +228,12 @@ def test_several_models_in_one_pass_equal_separate_passes(few):
         np.testing.assert_array_equal(both.rate.values[i], one.rate.values[0])
         np.testing.assert_array_equal(both.rate_exceedance.values[i], one.rate_exceedance[0])
     assert both.model_reference.values[1] == get_model(MODELS[1]).reference
+    # a site that is not computed (at sea) is NaN; the others do not change
+    part = dataclasses.replace(sites, computed=np.array([True, False, True, True]))
+    some = secondary_hazard(job.model, part, table, ",".join(MODELS), settings)
+    assert np.all(np.isnan(some.rate.values[:, 1]))
+    keep = [0, 2, 3]
+    np.testing.assert_allclose(some.rate.values[:, keep], both.rate.values[:, keep], rtol=1e-12)
 
 
 def test_logic_tree_means_and_poisson_probability(few):
