@@ -81,3 +81,16 @@ def test_isostasy_dry_and_dry_layer():
     below_table = segment_area(R, s - R)
     balance = 840.0 * (a_im - below_table) + 1040.0 * below_table
     assert_allclose(balance, 900.0 * AREA, rtol=1e-4)
+
+
+def test_classify_is_a_deprecated_alias_of_final_regime():
+    # one name per concept (issue 23): theory.classify maps Γ to a regime
+    from seisliq.dem import observe
+
+    t = np.arange(21) * 0.01
+    args = (t, np.ones(t.size), np.zeros(t.size))
+    kw = {"ramp": 0.0, "g": 9.81, "well_posed": True, "period": 0.2}
+    with pytest.warns(DeprecationWarning, match="final_regime"):
+        old = observe.classify(*args, **kw)
+    assert old == observe.final_regime(*args, **kw)
+    assert old[2] == "rigid"  # Σ2 = 1 and no relative acceleration: section 6's rigid

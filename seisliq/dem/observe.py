@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -57,6 +58,7 @@ __all__ = [
     "Baseline",
     "Run",
     "classify",
+    "final_regime",
     "fluid_grain_ratio",
     "observe",
     "regime_reason",
@@ -241,7 +243,7 @@ def observe(scene: Scene, engine: Engine, probes: Sequence[Probe] = ()) -> Run:
     return run
 
 
-def classify(
+def final_regime(
     t: NDArray,
     sigma2: NDArray,
     accel_rel_x: NDArray,
@@ -286,10 +288,22 @@ def classify(
     return s2f, std, regime
 
 
+def classify(*args, **kwargs) -> tuple[float, float, str]:
+    """Deprecated since 0.2 (removed in 0.3): :func:`final_regime`. One name per concept:
+    :func:`seisliq.theory.classify` maps Γ to a regime; this summarises a run."""
+    warnings.warn(
+        "seisliq.dem.observe.classify is renamed final_regime (theory.classify maps Γ to a "
+        "regime); the old name goes in 0.3",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return final_regime(*args, **kwargs)
+
+
 def regime_reason(
     t: NDArray, *, period: float, well_posed: bool, s2f: float, std: float
 ) -> str | None:
-    """Why the regime of a run is "undefined" (None: it is defined; see :func:`classify`).
+    """Why the regime of a run is "undefined" (None: it is defined; see :func:`final_regime`).
 
     Parameters
     ----------
@@ -373,7 +387,7 @@ def shake(scene: Scene, engine: Engine, *, early_stop: EarlyStop | None = None) 
     r = observe(scene, engine, probes)
     b, t, series = r.baseline, r.time(), _intruder_series(r)
     arel = series["accel_rel"][:, 0]
-    s2f, std, regime = classify(
+    s2f, std, regime = final_regime(
         t,
         series["sigma2"],
         arel,
@@ -544,7 +558,7 @@ def summarize(ds, scene: Scene) -> dict[str, Any]:
         area, v_iso = float(ds.attrs["intruder_area"]), float(ds.attrs["v_im_iso"])
         em0 = float(ds["emerged_area"].values[0])
         well_posed = abs(em0 - (area - v_iso)) >= SIGMA2_MIN_DENOMINATOR * area
-        s2f, std, regime = classify(
+        s2f, std, regime = final_regime(
             ds["time"].values,
             ds["sigma2"].values,
             ds["accel_rel_x"].values,

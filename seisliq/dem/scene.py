@@ -21,7 +21,7 @@ least one output interval long, a shaking period of at least
 allow, and again with the engine's own dt when the run starts), and neither the shaking nor a
 settling (``numerics.settle_max_time``) longer than :data:`MAX_STEPS` time steps. Numbers are
 finite; densities at least 50 kg m-3. A scene shorter than one shaking period after its ramp
-is a valid run, but its regime is "undefined" (:func:`seisliq.dem.observe.classify`).
+is a valid run, but its regime is "undefined" (:func:`seisliq.dem.observe.final_regime`).
 """
 
 from __future__ import annotations

@@ -160,7 +160,7 @@ class SinkingRun:
     weight_ratio: float  #: buoyant weight over weight of the bodies [-]
     sigma2_final: float  #: Σ2 (eq 4, local surface) over the last 10 % of the run [-]
     accel_std_g: float  #: std of the intruder's acceleration relative to the medium [g]
-    regime: str  #: section 6's rigid / HL / GEL (:func:`seisliq.dem.observe.classify`)
+    regime: str  #: section 6's rigid / HL / GEL (:func:`seisliq.dem.observe.final_regime`)
     n_grains: int
     steps: int
     dt: float  #: time step [s]
@@ -175,7 +175,7 @@ def measure_sinking(scene: Scene, engine: Engine) -> SinkingRun:
     scene : Scene    its shaking and numerics; needs an intruder and water (not "dry")
     engine : Engine  prepared (settled); its time is reset
     """
-    from .observe import classify, observe
+    from .observe import final_regime, observe
 
     if scene.intruder is None or not engine.has_intruder:
         raise ValueError("scene: the sinking needs an intruder ([intruder] table)")
@@ -203,7 +203,7 @@ def measure_sinking(scene: Scene, engine: Engine) -> SinkingRun:
     t, n = r.time(), r.last + 1
     arel = np.full(n, np.nan)
     arel[1:] = np.diff(r.relative_velocity_x(0, n)) / r.out_dt
-    s2f, std, regime = classify(
+    s2f, std, regime = final_regime(
         t,
         r.sigma2(0, n),
         arel,

@@ -548,14 +548,18 @@ def test_classify_needs_one_period_of_samples(n):
     rng = np.random.default_rng(n)
     t = np.arange(n + 1) * 0.01
     ax = rng.normal(0, 0.01, t.size)
-    short = observe.classify(t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2)
+    short = observe.final_regime(
+        t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2
+    )
     assert short[2] == "undefined"
     t = np.arange(21) * 0.01
     ax = rng.normal(0, 0.01, t.size)
-    full = observe.classify(t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2)
+    full = observe.final_regime(
+        t, np.ones(t.size), ax, ramp=0.0, g=9.81, well_posed=True, period=0.2
+    )
     assert full[2] == "rigid"
     # without a period (the old call) the short run was "rigid"
-    unchecked = observe.classify(
+    unchecked = observe.final_regime(
         t[: n + 1], np.ones(n + 1), ax[: n + 1], ramp=0.0, g=9.81, well_posed=True
     )
     assert unchecked[2] == "rigid"
