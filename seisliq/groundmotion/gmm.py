@@ -49,10 +49,14 @@ are converted to SI here.
 
 from __future__ import annotations
 
+import difflib
+import gc
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -123,12 +127,10 @@ def import_hazardlib():
     global _VALID
     if _VALID is not None:
         return _VALID
-    import gc
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ResourceWarning)
         try:
+            # hazardlib: an optional heavy dependency, imported when used
             from openquake.hazardlib import valid
         except ImportError as exc:  # pragma: no cover - a dependency of seisliq
             raise ImportError(
@@ -150,6 +152,7 @@ def load_gmm(name: str):
     which can open table files by name, are refused), when it cannot be built without
     arguments, or when it has no PGA (PGV is optional)."""
     valid = import_hazardlib()
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.gsim.base import registry
 
     if not isinstance(name, str) or not name.strip():
@@ -161,8 +164,6 @@ def load_gmm(name: str):
             "(e.g. BooreEtAl2014), no parameters or table files"
         )
     if name not in registry:
-        import difflib
-
         close = difflib.get_close_matches(name, list(registry), n=5, cutoff=0.6)
         hint = f"; close names: {', '.join(close)}" if close else ""
         raise ValueError(f"gmm: unknown ground-motion model {name!r}{hint}")
@@ -208,6 +209,7 @@ def planar_rupture(
     """A hazardlib planar rupture centred on the hypocentre (WC1994 area; aspect ratio 1, or
     the one that gives ``length_km``)."""
     import_hazardlib()
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.geo import PlanarSurface, Point
     from openquake.hazardlib.scalerel import WC1994
     from openquake.hazardlib.source.rupture import BaseRupture
@@ -244,6 +246,7 @@ def _as_stored(surface):
     """The planar surface rebuilt from its corners rounded to float32, as the OpenQuake engine
     stores rupture geometries (``rupgeoms``): seisliq and the engine then compute the same
     distances (the rounding moves a corner by at most ~1 m)."""
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.geo import PlanarSurface, Point
 
     corners = (surface.top_left, surface.top_right, surface.bottom_right, surface.bottom_left)
@@ -257,6 +260,7 @@ def rupture_from_geojson(path: str | os.PathLike, event: Event, trt: str, rake: 
     """A hazardlib rupture from a ShakeMap ``rupture.json``: each polygon is a chain of
     quadrilaterals, its top edge points (depth [km]) followed by its bottom edge in reverse."""
     import_hazardlib()
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.geo import PlanarSurface, Point
     from openquake.hazardlib.geo.surface.multi import MultiSurface
     from openquake.hazardlib.source.rupture import BaseRupture
@@ -326,6 +330,7 @@ def site_arrays(lon: ArrayLike, lat: ArrayLike, vs30: ArrayLike):
 def vs30_site_collection(lon, lat, vs30, requires):
     """hazardlib's SiteCollection of points with their Vs30 and the parameters a model requires
     (z1pt0, z2pt5 from Vs30 by hazardlib's global relations; Vs30 inferred)."""
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.site import SiteCollection, calculate_z1pt0, calculate_z2pt5
 
     params = tuple(sorted(set(requires) | {"vs30"}))
@@ -392,24 +397,62 @@ def gmm_shaking(
     gsim = load_gmm(name)
     note = _check_magnitude(name, event.magnitude)
     lon, lat, vs30 = site_arrays(lon, lat, vs30)
+    rup, rupture_text = _event_rupture(event, setting, rupture, strike, dip, rake, length_km)
+    out = _medians(gsim, rup, setting.trt, lon, lat, vs30, max_distance_km, block)
+    separate = {"Inter event", "Intra event"} <= {
+        str(s) for s in gsim.DEFINED_FOR_STANDARD_DEVIATION_TYPES
+    }
+    attrs = {
+        "shaking_route": "gmm",
+        "gmm": name,
+        "gmm_tectonic_setting": tectonic,
+        "gmm_tectonic_region_type": setting.trt,
+        "rupture": rupture_text,
+        "gmm_max_distance_km": max_distance_km,
+        "gmm_library": "openquake.hazardlib " + _oq_version(),
+    }
+    if note:
+        attrs["gmm_note"] = note
+    return Shaking(
+        route="gmm",
+        model=name,
+        pga_median=out["pga"],
+        pga_sigma_ln=out["pga_sig"],
+        pgv_median=out["pgv"],
+        pgv_sigma_ln=out["pgv_sig"],
+        pga_tau=out["pga_tau"] if separate else None,
+        pga_phi=out["pga_phi"] if separate else None,
+        attrs=attrs,
+    )
+
+
+def _event_rupture(event, setting, rupture, strike, dip, rake, length_km) -> tuple[object, str]:
+    """(the hazardlib rupture, what it is): a ShakeMap rupture file, or the planar rupture of
+    the given mechanism (the setting's where not given)."""
     if rupture is not None:
         rup = rupture_from_geojson(rupture, event, setting.trt, rake)
-        rupture_text = f"ShakeMap rupture {Path(rupture).name}"
-    else:
-        mech = {
-            "strike": setting.strike if strike is None else strike,
-            "dip": setting.dip if dip is None else dip,
-            "rake": setting.rake if rake is None else rake,
-        }
-        rup = planar_rupture(event, setting.trt, length_km=length_km, **mech)
-        rupture_text = (
-            f"planar, WC1994 area, strike {mech['strike']:g} dip {mech['dip']:g} rake "
-            f"{mech['rake']:g}" + (f", length {length_km:g} km" if length_km else "")
-        )
+        return rup, f"ShakeMap rupture {Path(rupture).name}"
+    mech = {
+        "strike": setting.strike if strike is None else strike,
+        "dip": setting.dip if dip is None else dip,
+        "rake": setting.rake if rake is None else rake,
+    }
+    rup = planar_rupture(event, setting.trt, length_km=length_km, **mech)
+    text = (
+        f"planar, WC1994 area, strike {mech['strike']:g} dip {mech['dip']:g} rake "
+        f"{mech['rake']:g}" + (f", length {length_km:g} km" if length_km else "")
+    )
+    return rup, text
+
+
+def _medians(gsim, rup, trt, lon, lat, vs30, max_distance_km, block) -> dict:
+    """PGA [m s-2] and PGV [m s-1] medians and ln σ (total, between, within) per site, NaN
+    beyond ``max_distance_km`` or without Vs30; hazardlib called per ``block`` sites."""
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.contexts import ContextMaker
 
     cmaker = ContextMaker(
-        setting.trt,
+        trt,
         [gsim],
         {
             "imtls": {"PGA": [0.0], "PGV": [0.0]},
@@ -442,37 +485,11 @@ def gmm_shaking(
         if has_pgv:
             out["pgv"][idx] = np.exp(mean[1]) / 100.0
             out["pgv_sig"][idx] = sig[1]
-    separate = {"Inter event", "Intra event"} <= {
-        str(s) for s in gsim.DEFINED_FOR_STANDARD_DEVIATION_TYPES
-    }
-    attrs = {
-        "shaking_route": "gmm",
-        "gmm": name,
-        "gmm_tectonic_setting": tectonic,
-        "gmm_tectonic_region_type": setting.trt,
-        "rupture": rupture_text,
-        "gmm_max_distance_km": max_distance_km,
-        "gmm_library": "openquake.hazardlib " + _oq_version(),
-    }
-    if note:
-        attrs["gmm_note"] = note
-    return Shaking(
-        route="gmm",
-        model=name,
-        pga_median=out["pga"],
-        pga_sigma_ln=out["pga_sig"],
-        pgv_median=out["pgv"],
-        pgv_sigma_ln=out["pgv_sig"],
-        pga_tau=out["pga_tau"] if separate else None,
-        pga_phi=out["pga_phi"] if separate else None,
-        attrs=attrs,
-    )
+    return out
 
 
 def _oq_version() -> str:
     try:
-        from importlib.metadata import version
-
         return version("openquake-engine")
     except Exception:  # pragma: no cover - metadata missing
         return "(version unknown)"

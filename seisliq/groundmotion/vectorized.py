@@ -62,6 +62,7 @@ _SAVED: dict = {}
 
 
 def _targets() -> dict:
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.gsim import parker_2020
 
     return {(parker_2020, "get_stddevs"): parker2020_stddevs}

@@ -25,6 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geo import epicentral_km
+from ..grids.budget import default_budget, format_bytes
+
 __all__ = [
     "BASE_BYTES",
     "Budget",
@@ -118,8 +121,6 @@ class Budget:
     block: int = 1 << 17
 
     def limit(self) -> int:
-        from ..grids.budget import default_budget
-
         return int(self.memory) if self.memory is not None else default_budget()
 
     def estimate(self, sizes: list[SourceSize]) -> Estimate:
@@ -152,8 +153,6 @@ class Budget:
 
     def check(self, sizes: list[SourceSize], what: str) -> Estimate:
         """The estimate, or ValueError naming ``what``, the estimate and what to change."""
-        from ..grids.budget import format_bytes
-
         est = self.estimate(sizes)
         limit = self.limit()
         if est.bytes > limit:
@@ -228,8 +227,6 @@ def _value(node, tag: str, default: float) -> float:
 
 def _line_km(lon, lat, depth=None) -> float:
     """Length [km] of a polyline (3-D when depths are given)."""
-    from ..geo import epicentral_km
-
     lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
     if lon.size < 2:
         return 0.0
@@ -298,6 +295,7 @@ def _areas(src, mags: np.ndarray) -> np.ndarray:
     msr = getattr(_find(src, "magScaleRel"), "text", None)
     rake = _value(src, "rake", 0.0)
     if not hasattr(msr, "get_median_area"):
+        # hazardlib: an optional heavy dependency, imported when used
         from openquake.hazardlib.scalerel import WC1994
 
         msr = WC1994()

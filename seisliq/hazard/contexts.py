@@ -29,6 +29,7 @@ ENABLED = True
 
 
 def _supported(cm, src, collapse: bool) -> bool:
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.source.point import PointSource
     from openquake.hazardlib.tom import PoissonTOM
 
@@ -47,6 +48,7 @@ def point_source_contexts(cm, src, sitecol, *, collapse: bool):
     ``cm.fewsites`` must already be set for this site collection (``get_ctxs`` sets it; the
     caller runs one ``get_ctxs`` first or sets it the same way).
     """
+    # hazardlib: an optional heavy dependency, imported when used
     from openquake.baselib.general import RecordBuilder
     from openquake.hazardlib.geo.surface.planar import get_distances_planar, project
 

@@ -27,6 +27,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.special import ndtr
 
 from .._jit import jit
 
@@ -194,8 +195,6 @@ def accumulate(
 def accumulate_reference(pairs: Pairs, thr: Thresholds) -> np.ndarray:
     """The per-site, per-branch rates by NumPy and ``scipy.special.ndtr`` (the tests' reference
     of :func:`accumulate`)."""
-    from scipy.special import ndtr
-
     n_sites = thr.ln_factor.shape[0]
     out = np.zeros((n_sites, thr.ln_branch.size))
     zt = 2.0 * thr.phi_t - 1.0

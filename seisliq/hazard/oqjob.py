@@ -14,6 +14,7 @@ with each QA case.
 
 from __future__ import annotations
 
+import configparser
 import contextlib
 import logging
 import os
@@ -22,8 +23,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from .integrate import HazardSettings
+from .._xml import check_xml
+from .settings import HazardSettings
 from .sites import Sites
 from .sources import SourceModel, read_nrml
 
@@ -32,6 +35,7 @@ __all__ = ["JobInputs", "expected_curves", "from_job_ini", "qa_case_dir"]
 
 def qa_case_dir(case: str) -> Path:
     """Folder of an OpenQuake classical QA case (``case_01`` ...) inside the installed wheel."""
+    # the engine: an optional heavy dependency, imported when used
     import openquake.qa_tests_data.classical as qa
 
     return Path(qa.__file__).resolve().parent / case
@@ -62,10 +66,6 @@ def _quiet():
 def _check_job_xml(job_ini: Path) -> None:
     """Every XML file a job names (logic trees, source models, site models) through
     :func:`seisliq._xml.check_xml` before the engine parses any of them."""
-    import configparser
-
-    from .._xml import check_xml
-
     cp = configparser.ConfigParser(interpolation=None)
     try:
         cp.read(job_ini, encoding="utf-8")
@@ -91,6 +91,7 @@ def _check_job_xml(job_ini: Path) -> None:
 def from_job_ini(job_ini: str | os.PathLike) -> JobInputs:
     """The seisliq inputs of an engine job (module docstring)."""
     os.environ.setdefault("OQ_DISTRIBUTE", "no")
+    # the engine: an optional heavy dependency, imported when used
     from openquake.commonlib import readinput
 
     job_ini = Path(job_ini)
@@ -174,8 +175,6 @@ def from_job_ini(job_ini: str | os.PathLike) -> JobInputs:
 
 def expected_curves(case_dir: str | os.PathLike, name: str | None = None):
     """(lon, lat, levels, PoEs (sites, levels)) of a QA case's expected PGA curve file."""
-    import pandas as pd
-
     case_dir = Path(case_dir)
     if name is None:
         files = sorted((case_dir / "expected").glob("hazard_curve*PGA*.csv"))

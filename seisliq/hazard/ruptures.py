@@ -84,6 +84,7 @@ def _PaperContextMaker():
     """A ContextMaker that also computes repi, rhypo and the hypocentre depth (eq 6's r)."""
     global _PAPER_CM
     if _PAPER_CM is None:
+        # hazardlib: an optional heavy dependency, imported when used
         from openquake.hazardlib.contexts import ContextMaker
 
         class PaperContextMaker(ContextMaker):

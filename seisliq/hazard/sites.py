@@ -36,6 +36,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..fields.land import land_mask as compute_land
+from ..fields.land import land_source
+from ..fields.soil import DEFAULT_LAYER_DEPTH, DEFAULT_VS30, SoilFields
+from ..grids.budget import default_budget, format_bytes
+from ..grids.geo import Grid
+from ..materials import Soil, get_soil
+from .budget import BASE_BYTES, CSV_BYTES_PER_BYTE
+
 __all__ = ["REQUIRED_COLUMNS", "SOIL_COLUMNS", "Sites"]
 
 #: Columns every site list needs.
@@ -195,8 +203,8 @@ class Sites:
     @classmethod
     def from_grid(
         cls,
-        grid,
-        soil="clay",
+        grid: Grid,
+        soil: str | SoilFields = "clay",
         *,
         water_table_depth: float | None = None,
         layer_depth: float | None = None,
@@ -205,19 +213,13 @@ class Sites:
         water_table_depth_sd: float = 0.0,
         layer_depth_sd: float = 0.0,
     ) -> Sites:
-        """The cells of a :class:`~seisliq.maps.geo.Grid` (row-major, lat then lon) with a
+        """The cells of a :class:`~seisliq.grids.geo.Grid` (row-major, lat then lon) with a
         uniform soil preset; cells at sea are not computed when ``land_mask``."""
-        from ..maps.probabilistic import DEFAULT_VS30
-        from ..maps.soil import SoilFields
-
         fields = SoilFields.from_soil(soil) if isinstance(soil, str) else soil
         lon2, lat2 = np.meshgrid(grid.lon, grid.lat)
         computed = True
         land_text = "none (every cell computed)"
         if land_mask:
-            from ..maps.land import land_mask as compute_land
-            from ..maps.land import land_source
-
             computed = compute_land(grid).ravel()
             land_text = land_source()
         L = fields.water_table_depth if water_table_depth is None else water_table_depth
@@ -247,86 +249,12 @@ class Sites:
         fill the columns the file lacks (never blank cells). A file too large to read within
         ``memory`` [bytes] (default: :func:`seisliq.grids.budget.default_budget`) is refused
         before it is read; so is a repeated column."""
-        from ..grids.budget import default_budget, format_bytes
-        from ..maps.probabilistic import DEFAULT_VS30
-        from .budget import BASE_BYTES, CSV_BYTES_PER_BYTE
-
         path = Path(path)
-        try:
-            size = path.stat().st_size
-        except OSError as exc:
-            raise ValueError(f"sites {path}: cannot read ({exc})") from None
-        budget = default_budget() if memory is None else int(memory)
-        need = BASE_BYTES + CSV_BYTES_PER_BYTE * size
-        if need > budget:
-            raise ValueError(
-                f"sites {path}: a site list of {format_bytes(size)} needs about "
-                f"{format_bytes(need)} of memory to read, more than the budget of "
-                f"{format_bytes(budget)}: split the list, or give a larger --memory"
-            )
-        try:
-            with path.open(newline="", encoding="utf-8") as fh:
-                lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-        except (OSError, UnicodeError) as exc:
-            raise ValueError(f"sites {path}: cannot read ({exc})") from None
-        reader = csv.DictReader(lines)
-        columns = [c.strip() for c in (reader.fieldnames or [])]
-        repeated = sorted({c for c in columns if c and columns.count(c) > 1})
-        if repeated:
-            raise ValueError(
-                f"sites {path}: column {repeated[0]!r} appears {columns.count(repeated[0])} "
-                "times in the header: give each column once"
-            )
-        reader.fieldnames = columns
-        rows = list(reader)
-        if not rows:
-            raise ValueError(f"sites {path}: no sites (a header row and one row per site)")
-        preset = None
-        if soil is not None:
-            from ..materials import get_soil
-
-            preset = get_soil(soil)
-        missing = [c for c in REQUIRED_COLUMNS if c not in columns]
-        need_soil = [c for c in SOIL_COLUMNS if c not in columns]
-        if need_soil and preset is None:
-            missing += need_soil
-        if missing:
-            raise ValueError(
-                f"sites {path}: missing column(s) {', '.join(missing)}; every site needs "
-                f"{', '.join(REQUIRED_COLUMNS + SOIL_COLUMNS)} (mu, rho_g and layer_depth may "
-                "come from a soil preset: --soil)"
-            )
-        values: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS + SOIL_COLUMNS}
-        values.update({c: [] for c in _OPTIONAL})
-        names = []
-        for r, row in enumerate(rows, start=2):
-            name = (row.get("name") or "").strip() or str(r - 1)
-            names.append(name)
-            for col in values:
-                text = row.get(col)
-                if col not in columns:
-                    values[col].append(_default(col, preset, DEFAULT_VS30))
-                    continue
-                text = "" if text is None else text.strip()
-                if text == "":
-                    if col in _OPTIONAL:
-                        values[col].append(_default(col, preset, DEFAULT_VS30))
-                        continue
-                    raise ValueError(
-                        f"sites {path}: row {r} (site {name!r}): {col} is missing (blank); "
-                        f"every site needs {', '.join(REQUIRED_COLUMNS + SOIL_COLUMNS)}"
-                    )
-                try:
-                    v = float(text)
-                except ValueError:
-                    raise ValueError(
-                        f"sites {path}: row {r} (site {name!r}): {col} is not a number: {text!r}"
-                    ) from None
-                if not math.isfinite(v):
-                    raise ValueError(
-                        f"sites {path}: row {r} (site {name!r}): {col} must be finite, got {text}"
-                    )
-                values[col].append(v)
+        _check_csv_size(path, memory)
+        columns, rows = _csv_rows(path)
+        preset = None if soil is None else get_soil(soil)
+        need_soil = _check_columns(path, columns, preset)
+        values, names = _csv_values(path, columns, rows, preset)
         attrs = {"sites_file": path.name}
         if preset is not None and need_soil:
             attrs["soil_preset_for"] = f"{preset.name}: {', '.join(need_soil)}"
@@ -350,7 +278,102 @@ class Sites:
             raise ValueError(f"sites {path}: {exc}") from None
 
 
-def _default(col: str, preset, vs30: float) -> float:
+def _check_csv_size(path: Path, memory: int | None) -> None:
+    """Refuse a site list whose reading would need more than the memory budget."""
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise ValueError(f"sites {path}: cannot read ({exc})") from None
+    budget = default_budget() if memory is None else int(memory)
+    need = BASE_BYTES + CSV_BYTES_PER_BYTE * size
+    if need > budget:
+        raise ValueError(
+            f"sites {path}: a site list of {format_bytes(size)} needs about "
+            f"{format_bytes(need)} of memory to read, more than the budget of "
+            f"{format_bytes(budget)}: split the list, or give a larger --memory"
+        )
+
+
+def _csv_rows(path: Path) -> tuple[list[str], list[dict]]:
+    """(the header's columns, the rows) of a site list without comments and blank lines;
+    ValueError for a repeated column or no row."""
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    except (OSError, UnicodeError) as exc:
+        raise ValueError(f"sites {path}: cannot read ({exc})") from None
+    reader = csv.DictReader(lines)
+    columns = [c.strip() for c in (reader.fieldnames or [])]
+    repeated = sorted({c for c in columns if c and columns.count(c) > 1})
+    if repeated:
+        raise ValueError(
+            f"sites {path}: column {repeated[0]!r} appears {columns.count(repeated[0])} "
+            "times in the header: give each column once"
+        )
+    reader.fieldnames = columns
+    rows = list(reader)
+    if not rows:
+        raise ValueError(f"sites {path}: no sites (a header row and one row per site)")
+    return columns, rows
+
+
+def _check_columns(path: Path, columns: list[str], preset: Soil | None) -> list[str]:
+    """The soil columns the preset fills; ValueError naming the columns that are missing."""
+    missing = [c for c in REQUIRED_COLUMNS if c not in columns]
+    need_soil = [c for c in SOIL_COLUMNS if c not in columns]
+    if need_soil and preset is None:
+        missing += need_soil
+    if missing:
+        raise ValueError(
+            f"sites {path}: missing column(s) {', '.join(missing)}; every site needs "
+            f"{', '.join(REQUIRED_COLUMNS + SOIL_COLUMNS)} (mu, rho_g and layer_depth may "
+            "come from a soil preset: --soil)"
+        )
+    return need_soil
+
+
+def _csv_values(
+    path: Path, columns: list[str], rows: list[dict], preset: Soil | None
+) -> tuple[dict[str, list[float]], list[str]]:
+    """(column -> one number per row, the site names); a missing column or a blank optional
+    cell takes its default, a blank required or non-numeric cell is an error naming it."""
+    values: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS + SOIL_COLUMNS}
+    values.update({c: [] for c in _OPTIONAL})
+    names = []
+    for r, row in enumerate(rows, start=2):
+        name = (row.get("name") or "").strip() or str(r - 1)
+        names.append(name)
+        for col in values:
+            if col not in columns:
+                values[col].append(_default(col, preset, DEFAULT_VS30))
+                continue
+            text = row.get(col)
+            text = "" if text is None else text.strip()
+            if text == "" and col in _OPTIONAL:
+                values[col].append(_default(col, preset, DEFAULT_VS30))
+                continue
+            values[col].append(_cell(path, r, name, col, text))
+    return values, names
+
+
+def _cell(path: Path, r: int, name: str, col: str, text: str) -> float:
+    """The number of one required cell (row ``r``); ValueError naming row, site and column."""
+    where = f"sites {path}: row {r} (site {name!r}): {col}"
+    if text == "":
+        raise ValueError(
+            f"{where} is missing (blank); every site needs "
+            f"{', '.join(REQUIRED_COLUMNS + SOIL_COLUMNS)}"
+        )
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{where} is not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{where} must be finite, got {text}")
+    return v
+
+
+def _default(col: str, preset: Soil | None, vs30: float) -> float:
     if col == "vs30":
         return vs30
     if col in ("water_table_depth_sd", "layer_depth_sd"):
@@ -358,7 +381,5 @@ def _default(col: str, preset, vs30: float) -> float:
     if col == "porosity":
         return float(preset.porosity) if preset is not None else 0.4
     if col == "layer_depth":
-        from ..maps.soil import DEFAULT_LAYER_DEPTH
-
         return float(DEFAULT_LAYER_DEPTH)
     return float(getattr(preset, col))

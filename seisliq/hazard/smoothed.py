@@ -47,6 +47,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+
+from .._io import atomic_write
+from ..geo import epicentral_km
 
 __all__ = [
     "DEEP_MAX_KM",
@@ -113,8 +117,6 @@ def read_comcat(path: str | os.PathLike, years: float | None = None) -> Catalogu
     ``years`` is the catalogue's span [yr]; by default whole calendar years from the first to
     the last event's year (a query of 2013-2023 spans 11 years).
     """
-    import pandas as pd
-
     path = Path(path)
     try:
         df = pd.read_csv(path, usecols=["time", "latitude", "longitude", "depth", "mag", "type"])
@@ -145,8 +147,6 @@ def _gk_windows(mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def decluster_gardner_knopoff(cat: Catalogue) -> np.ndarray:
     """True for the mainshocks of ``cat`` (Gardner & Knopoff 1974, module docstring)."""
-    from ..geo import epicentral_km
-
     order = np.argsort(cat.time_s, kind="stable")
     t = cat.time_s[order]
     dist, window = _gk_windows(cat.mag[order])
@@ -216,8 +216,6 @@ def build_gridded(
     kernel_km: float = KERNEL_C_KM,
 ) -> CatalogueFit:
     """Decluster, fit b at the completeness magnitude, smooth per depth class (module doc)."""
-    from ..geo import epicentral_km
-
     main = decluster_gardner_knopoff(cat)
     mc = completeness_maxc(cat.mag[main])
     b, b_se = b_value(cat.mag[main], mc)
@@ -279,8 +277,6 @@ def build_gridded(
 
 def write_gridded(fit: CatalogueFit, path: str | os.PathLike, *, spacing: float) -> Path:
     """Write the gridded model (gzip CSV with a ``# key: value`` header), atomically."""
-    from .._io import atomic_write
-
     header = {
         "model": "seisliq embedded smoothed seismicity (Gutenberg-Richter)",
         "catalogue": f"{fit.source}: {fit.n_events} events, {fit.years:g} yr",

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .maps import _decorate, _figure, save_figure
+from .maps import decorate_map, map_figure, save_figure
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -26,10 +26,11 @@ __all__ = [
 
 def plot_return_period(ds: xr.Dataset, ax=None, fig=None) -> Figure:
     """Map of the mean return period [yr] (log colours), with the disaggregation site."""
+    # matplotlib: an optional heavy dependency, imported when used
     from matplotlib.colors import LogNorm
 
     if fig is None:
-        fig = _figure()
+        fig = map_figure()
         ax = fig.add_subplot()
     rp = np.asarray(ds["return_period"].values, dtype=float)
     finite = rp[np.isfinite(rp) & (rp > 0)]
@@ -47,7 +48,7 @@ def plot_return_period(ds: xr.Dataset, ax=None, fig=None) -> Figure:
         ax.plot(ds["disagg_lon"].values, ds["disagg_lat"].values, marker="^", ms=10, mfc="w",
                 mec="k", ls="none", label="disaggregation site")  # fmt: skip
     ax.fill([], [], color="0.85", label="not computed (sea, or no rate)")
-    _decorate(ax, ds, float(np.mean(ds["lat"].values)))
+    decorate_map(ax, ds, float(np.mean(ds["lat"].values)))
     ax.legend(loc="lower left", fontsize=7)
     return fig
 
@@ -56,7 +57,7 @@ def plot_curves(ds: xr.Dataset, sites=None, ax=None, fig=None) -> Figure:
     """Hazard curves: mean annual rate of Γ/Γ_L > level at some sites (default: the
     disaggregation sites, or the first five)."""
     if fig is None:
-        fig = _figure()
+        fig = map_figure()
         ax = fig.add_subplot()
     hc = ds["hazard_curve"]
     levels = ds["curve_level"].values
@@ -90,7 +91,7 @@ def plot_disaggregation(ds: xr.Dataset, index: int = 0, ax=None, fig=None) -> Fi
     """The usual M-r-ε bars: the rate per magnitude and distance bin, stacked by ε, at one
     disaggregation site; its far-field share in the title."""
     if fig is None:
-        fig = _figure(width=7.0)
+        fig = map_figure(width=7.0)
         ax = fig.add_subplot(projection="3d")
     d = np.asarray(ds["disaggregation"].values[index])  # (nm, nr, ne)
     me = ds["mag_bin_edges"].values
@@ -100,6 +101,7 @@ def plot_disaggregation(ds: xr.Dataset, index: int = 0, ax=None, fig=None) -> Fi
     mags = _centres(me, 0.25)
     dists = _centres(de, 25.0)
     im, ir = np.nonzero(share.sum(axis=2) > 1e-4)
+    # matplotlib: an optional heavy dependency, imported when used
     import matplotlib as mpl
 
     cmap = mpl.colormaps["coolwarm"]
@@ -146,7 +148,7 @@ def plot_hazard(ds: xr.Dataset) -> Figure:
     and the disaggregation bars of the first disaggregation site."""
     grid = "site" not in ds["rate"].dims
     has_d = "disaggregation" in ds and ds["disaggregation"].shape[0] > 0
-    fig = _figure(ncols=2 + int(has_d) - int(not grid), width=5.6)
+    fig = map_figure(ncols=2 + int(has_d) - int(not grid), width=5.6)
     k = 1
     ncols = 2 + int(has_d) - int(not grid)
     if grid:
