@@ -8,6 +8,8 @@ Examples::
     seisliq map --shakemap grid.xml --uncertainty uncertainty.xml --soil sand \\
         --water-table-depth wtd.tif -o out.nc --geotiff out_tif/
     seisliq map --shaking paper --event "Mw=7.6 lon=139.2 lat=38.4 depth=40"   # eqs 5-7
+    seisliq map --event "Mw=7 lon=-76.5 lat=3.4 depth=20" --sites liquefaction_sites.csv \\
+        --liquefaction-model buoyancy,ZhuEtAl2015LiquefactionGeneral -o cali.nc   # side by side
 
 The options become a :class:`seisliq.maps.request.MapRequest`; the library does the rest.
 """
@@ -102,6 +104,28 @@ def _shaking_options(p: argparse.ArgumentParser) -> None:
     )
     shake.add_argument(
         "--uncertainty", type=nonempty, metavar="XML", help="ShakeMap uncertainty.xml"
+    )
+    models = p.add_argument_group("liquefaction models (docs/models.md)")
+    models.add_argument(
+        "--liquefaction-model",
+        type=nonempty,
+        metavar="NAME[,NAME...]",
+        help="buoyancy (default: p_liquefaction) and/or OpenQuake models (HazusLiquefaction, "
+        "ZhuEtAl2015LiquefactionGeneral, ...): one variable p_liquefaction_NAME each",
+    )
+    models.add_argument(
+        "--shaking-sigma",
+        choices=("integrate", "median"),
+        default=None,
+        help="P over the shaking's lognormal scatter, or at the median (default per model: "
+        "buoyancy integrates, the others take the median they were fitted on)",
+    )
+    models.add_argument(
+        "--sites",
+        type=nonempty,
+        metavar="CSV",
+        help="map on the points of a site CSV (OpenQuake site-model columns: lon, lat, vs30, "
+        "gwd, cti, liq_susc_cat, ...) instead of a grid",
     )
 
 
@@ -310,6 +334,12 @@ _OPTION_OF = {
     "frequency_law": "--frequency-law",
     "vs30": "--vs30",
     "sinking_duration": "--sinking-duration",
+    "liquefaction_model": "--liquefaction-model",
+    "shaking_sigma": "--shaking-sigma",
+    "sites": "--sites",
+    "soil_file": "--soil-file",
+    "variables": "--variables",
+    "water_table_depth": "--water-table-depth",
 }
 
 
@@ -331,6 +361,11 @@ def _check_options(args, shaking: str) -> None:
     them (the routes' own options are checked by MapRequest)."""
     if args.plot is not None and args.no_plot:
         raise ValueError(f"--plot {args.plot} and --no-plot: give one")
+    if args.sites is not None and args.geotiff is not None:
+        raise ValueError(
+            f"--geotiff {args.geotiff}: a GeoTIFF is a raster; a map on --sites has points "
+            "(its netCDF has one value per site)"
+        )
     if args.scheduler is not None and shaking == "shakemap":
         raise ValueError(
             "--scheduler: the shakemap route maps a ShakeMap grid in memory; a dask scheduler "
@@ -401,6 +436,9 @@ def _request(args, shaking: str):
         memory=args.memory,
         window=_window(),
         sinking_duration=_sinking_duration(args.sinking_duration),
+        liquefaction_model=args.liquefaction_model,
+        shaking_sigma=args.shaking_sigma,
+        sites=args.sites,
     )
 
 
@@ -444,6 +482,7 @@ def _checked_outputs(args, req, default_run: bool) -> tuple[Path, str | None]:
             req.template,
             req.soil_file,
             req.rupture,
+            req.sites,
         )
         if a is not None
     ] + [a for a in (req.water_table_depth, req.vs30) if isinstance(a, str)]
@@ -485,7 +524,12 @@ def _write_extras(args, output: Path, plot: str | None) -> None:
         from seisliq.plot.maps import plot_map, save_figure  # matplotlib: only when plotting
 
         with xr.open_dataset(output) as saved:
-            fig = plot_map(saved)
+            if "site" in saved.dims:
+                from seisliq.plot.models import plot_sites
+
+                fig = plot_sites(saved)
+            else:
+                fig = plot_map(saved)
         save_figure(fig, plot)
         print(f"wrote {Path(plot).resolve()}")
 

@@ -141,13 +141,17 @@ def probability_chain(
     g: float = G,
     p_cut: float = DEFAULT_P_CUT,
     outside_flag: str = "beyond_reach",
+    shaking_sigma: str = "integrate",
 ) -> dict[str, NDArray]:
     """The per-cell chain (module docstring) on flat cells.
 
     ``soil`` holds the SOIL_FIELDS and rho_w, each a number or an array of the cells' size;
     ``land`` is True where the cell is land; ``outside_flag`` is the flag of land cells the
-    shaking route does not cover (NaN shaking).
+    shaking route does not cover (NaN shaking); ``shaking_sigma`` "integrate" (default: the
+    shaking's σ enters p) or "median" (p at the median shaking, σ of ln PGA taken as 0).
     """
+    if shaking_sigma not in ("integrate", "median"):
+        raise ValueError(f"shaking_sigma must be 'integrate' or 'median', got {shaking_sigma!r}")
     n = shaking.size
     ok = land & np.isfinite(shaking.pga_median) & np.isfinite(shaking.pga_sigma_ln)
 
@@ -173,9 +177,10 @@ def probability_chain(
     idx = np.flatnonzero(ok & soil_ok)
     if idx.size:
         at = {"mu": mu[idx], "rho_g": rho_g[idx], "L": L[idx], "H": H[idx], "phi": phi[idx]}
-        p[idx] = _probability_of_cells(
-            gamma[idx], shaking.pga_sigma_ln[idx], at, rho_w, threshold, uncertainty
-        )
+        sigma = shaking.pga_sigma_ln[idx]
+        if shaking_sigma == "median":
+            sigma = np.zeros_like(sigma)
+        p[idx] = _probability_of_cells(gamma[idx], sigma, at, rho_w, threshold, uncertainty)
     saturated = (L == 0) | (H > L)
     flag = np.select(
         [
@@ -265,6 +270,7 @@ def _gmm_cells(
     building: Building,
     g: float,
     p_cut: float,
+    shaking_sigma: str = "integrate",
 ) -> tuple[dict[str, NDArray], ShakingField]:
     """The chain of :func:`gmm_map` on every cell of ``grid`` (flat arrays of its size)."""
     n = grid.size
@@ -288,6 +294,7 @@ def _gmm_cells(
         g=g,
         p_cut=p_cut,
         outside_flag="beyond_gmm_distance",
+        shaking_sigma=shaking_sigma,
     )
     out["epicentral_distance"] = epicentral_km(event.latitude, event.longitude, lat, lon)
     out["vs30"] = vs
@@ -319,6 +326,7 @@ def gmm_map(
     p_cut: float = DEFAULT_P_CUT,
     max_distance_km: float | None = None,
     chunks: int | tuple[int, int] | None = None,
+    shaking_sigma: str = "integrate",
 ) -> xr.Dataset:
     """Probability-of-liquefaction map of a scenario with a ground-motion model (module
     docstring).
@@ -341,6 +349,8 @@ def gmm_map(
                                   probability) when it is written or computed: bounded memory
                                   for grids of any size (:func:`seisliq.maps.write_netcdf`
                                   streams it); equal to the in-memory map cell for cell
+    shaking_sigma : str           "integrate" (default: P over the GMM's lognormal PGA) or
+                                  "median" (P at the median PGA, σ of ln μ only)
     """
     check_map_event(event)
     if isinstance(soil, str):
@@ -355,7 +365,7 @@ def gmm_map(
         max_distance_km=MAX_DISTANCE_KM if max_distance_km is None else max_distance_km,
     )  # fmt: skip
     vs_grid = np.broadcast_to(np.asarray(vs30, dtype=np.float64), grid.shape)
-    args = (uncertainty, gmm_kw, building, g, p_cut)
+    args = (uncertainty, gmm_kw, building, g, p_cut, shaking_sigma)
     if chunks is None:
         land = compute_land(grid).ravel() if land_mask else np.ones(grid.size, dtype=bool)
         out, shaking = _gmm_cells(event, grid, soil, vs_grid.ravel(), land, *args)

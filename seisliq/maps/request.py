@@ -20,9 +20,11 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import InitVar, dataclass, field
 
 import numpy as np
+import pandas as pd
 
 from ..constants import G
 from ..events import Event
@@ -38,6 +40,14 @@ from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
 from ..probability import DEFAULT_MU_SIGMA_LN, DEFAULT_NODES, exceedance
 from ..theory import gamma_l_dry_layer
 from .default import default_scenario, load_scenario
+from .models import (
+    GRID_COLUMNS,
+    check_grid_columns,
+    model_attrs,
+    model_probabilities,
+    resolve_models,
+    shaking_modes,
+)
 from .probabilistic import DEFAULT_P_CUT, DEFAULT_VS30, SoilUncertainty, gmm_map
 from .scenario import check_map_event, reach_km, scenario_map
 from .shakemap import shakemap_map
@@ -91,6 +101,12 @@ class MapRequest:
     memory: int | None = None
     window: int = 1
     sinking_duration: float | str | None = None
+    #: the liquefaction models, a comma list or names (None: buoyancy, today's product)
+    liquefaction_model: str | Sequence[str] | None = None
+    #: "integrate" or "median" for every model (None: each model's default_shaking_sigma)
+    shaking_sigma: str | None = None
+    #: a site CSV (OpenQuake site-model columns) or DataFrame: a map on its points, not a grid
+    sites: str | os.PathLike | pd.DataFrame | None = None
     #: the old name of ``uncertainty_xml`` (deprecated, until seisliq 0.3)
     uncertainty: InitVar[str | os.PathLike | None] = None
 
@@ -121,6 +137,41 @@ class MapRequest:
             )
         self._check_contradictions()
         self._check_sinking()
+        self._check_models()
+
+    def _check_models(self) -> None:
+        """The models and their shaking mode, checked (one line); their routes and the sites'
+        options that a site map does not use."""
+        self.models = resolve_models(self.liquefaction_model)
+        self.modes = shaking_modes(self.models, self.shaking_sigma)
+        others = [m.name for m in self.models if m.name != "buoyancy"]
+        if self.shaking == "paper" and (others or self.shaking_sigma is not None):
+            raise ValueError(
+                "liquefaction_model, shaking_sigma: the paper route maps buoyancy at the Gamma "
+                "of eqs 5-7 only; the models map on the gmm and shakemap routes"
+            )
+        if others and self.chunks is not None:
+            raise ValueError(
+                f"chunks: {', '.join(others)} map in memory (a map of several models is not "
+                "streamed); give no chunks, or buoyancy alone"
+            )
+        if self.sites is None:
+            return
+        given = [
+            k
+            for k in ("grid", "bbox", "res", "template", "soil_file", "chunks", "variables")
+            if getattr(self, k) is not None
+        ]
+        given += ["sinking_duration"] if self.sinking_duration is not None else []
+        if isinstance(self.water_table_depth, str | os.PathLike):
+            given.append("water_table_depth")
+        if isinstance(self.vs30, str | os.PathLike):
+            given.append("vs30")
+        if given:
+            raise ValueError(
+                f"{', '.join(given)}: options of a map on a grid; sites maps the points of its "
+                "CSV (their columns give the site inputs: vs30, gwd, cti, ...)"
+            )
 
     def _check_sinking(self) -> None:
         """``sinking_duration``: None (no sinking step), "model" (the duration model) or a
@@ -135,7 +186,8 @@ class MapRequest:
                 raise ValueError(
                     f"sinking_duration: allowed finite and >= 0 s or 'model', got {d!r}"
                 )
-        if self.vs30 is not None and self.shaking != "gmm" and d != "model":
+        uses_vs30 = any("vs30" in m.site_inputs for m in resolve_models(self.liquefaction_model))
+        if self.vs30 is not None and self.shaking != "gmm" and d != "model" and not uses_vs30:
             raise ValueError(
                 "vs30: the site term of the gmm route (and of sinking_duration model); the "
                 f"{self.shaking} route does not use it"
@@ -356,6 +408,12 @@ def build_map(req: MapRequest, budget: int | None = None):
         check_map_event(req.event)
     if budget is None:
         budget = req.memory if req.memory is not None else default_budget()
+    if req.sites is not None:
+        from .sites import sites_map
+
+        return sites_map(req, budget)
+    columns = ("gwd", "vs30") if req.shaking == "gmm" or req.vs30 is not None else ("gwd",)
+    check_grid_columns(req.models, [c for c in GRID_COLUMNS if c in columns])
     event, grid, soil, names, notes, sm, missing = _grid_and_soil(req, budget)
     chunks = req.chunks
     # variables the map allocates: the paper route's selection (+ p and land), else all 16
@@ -371,12 +429,13 @@ def build_map(req: MapRequest, budget: int | None = None):
             variables=n_vars,
         )
         notes.append(f"{grid.size:,} cells, {why}")
+    buoyancy_sigma = req.modes.get("buoyancy", "integrate")
+    vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
+    if isinstance(vs30, str | os.PathLike):
+        vs30 = field_on_grid(vs30, grid, argument="vs30")
+        if np.isnan(vs30).any():
+            missing["vs30"] = np.isnan(vs30)
     if req.shaking == "gmm":
-        vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
-        if isinstance(vs30, str | os.PathLike):
-            vs30 = field_on_grid(vs30, grid, argument="vs30")
-            if np.isnan(vs30).any():
-                missing["vs30"] = np.isnan(vs30)
         ds = gmm_map(
             event,
             grid,
@@ -386,6 +445,7 @@ def build_map(req: MapRequest, budget: int | None = None):
             land_mask=req.land_mask,
             p_cut=_p_cut(req),
             chunks=chunks,
+            shaking_sigma=buoyancy_sigma,
             **_gmm_kwargs(req),
         )
     elif req.shaking == "shakemap":
@@ -398,6 +458,7 @@ def build_map(req: MapRequest, budget: int | None = None):
             land_mask=req.land_mask,
             p_cut=_p_cut(req),
             memory=budget,
+            shaking_sigma=buoyancy_sigma,
         )
     else:
         ds = scenario_map(
@@ -413,11 +474,75 @@ def build_map(req: MapRequest, budget: int | None = None):
             frequency_law=req.frequency_law,
         )
     ds = _flag_uncovered(ds, missing)
+    if req.liquefaction_model is not None or req.shaking_sigma is not None:
+        ds = _with_models(ds, req, event, grid, soil, vs30, sm, budget)
     if req.variables is not None and req.shaking != "paper":
         ds = _select(ds, req.variables)
     if req.sinking_duration is not None:
         ds = _sinking_after_duration(ds, req)
     return ds, names, notes
+
+
+#: The variables of the buoyancy chain, dropped from a map that does not name buoyancy.
+BUOYANCY_VARIABLES = (
+    "p_liquefaction",
+    "liquefiable",
+    "gamma_l",
+    "gamma_ratio",
+    "gamma_ge",
+    "threshold_energy_density",
+    "regime",
+    "liquefaction_onset_depth",
+    "building_sinking",
+)
+
+
+def _with_models(ds, req: MapRequest, event, grid: Grid, soil, vs30, sm, budget):
+    """The grid map with one probability variable per model of the request
+    (:mod:`seisliq.maps.models`): ``p_liquefaction`` (buoyancy) keeps its values and gains
+    the model's attributes; the others are computed on the map's shaking."""
+    from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
+
+    n = grid.size
+
+    def flat(name):
+        return np.asarray(ds[name].values, dtype=np.float64).ravel()
+
+    if req.shaking == "gmm":
+        g = G
+        pga, sig, pgv, sig_v = (flat(v) for v in ("pga_median", "pga_sigma_ln", "pgv_median",
+                                                    "pgv_sigma_ln"))  # fmt: skip
+    else:
+        g = STANDARD_GRAVITY
+        pga, pgv = flat("gamma") * STANDARD_GRAVITY, flat("pgv")
+        sig = flat("pga_sigma_ln") if "pga_sigma_ln" in ds else np.full(n, np.nan)
+        sig_v = np.full(n, np.nan)
+        if req.uncertainty_xml is not None:
+            field = shakemap_shaking(sm, req.uncertainty_xml, lon=grid.lon, lat=grid.lat,
+                                     memory=budget)  # fmt: skip
+            sig_v = np.where(np.isfinite(pgv), field.pgv_sigma_ln, np.nan)
+    usable = np.isfinite(pga)
+    if "land" in ds:
+        usable &= flat("land") == 1
+
+    def cells(v):
+        return np.broadcast_to(np.asarray(v, dtype=float), grid.shape).ravel()
+
+    table = {"gwd": cells(soil.water_table_depth), "vs30": cells(vs30)}
+    found = model_probabilities(req.models, req.modes, table, pga, sig, pgv, sig_v,
+                                event.magnitude, g, usable)  # fmt: skip
+    names = [m.name for m in req.models]
+    for m in req.models:
+        if m.name == "buoyancy":
+            ds["p_liquefaction"].attrs.update(model_attrs(m, req.modes[m.name]))
+    for name, (p, attrs) in found.items():
+        ds[name] = (("lat", "lon"), p.reshape(grid.shape), {**attrs, "grid_mapping": "crs"})
+    if "buoyancy" not in names:
+        ds = ds.drop_vars([v for v in BUOYANCY_VARIABLES if v in ds])
+        ds.attrs["title"] = f"Probability of liquefaction, {', '.join(names)}: {event.name}"
+    ds.attrs["liquefaction_models"] = ", ".join(names)
+    ds.attrs["shaking_sigma"] = ", ".join(f"{k}: {v}" for k, v in req.modes.items())
+    return ds
 
 
 def _sinking_after_duration(ds, req: MapRequest):

@@ -146,6 +146,7 @@ def shakemap_map(
     land_mask: bool = False,
     p_cut: float = 0.5,
     memory: int | None = None,
+    shaking_sigma: str = "integrate",
 ) -> xr.Dataset:
     """Hazard map from a ShakeMap: Γ, e, regime and Γ/Γ_L per cell (eqs 1–3a, 5), and the
     probability of liquefaction where the ShakeMap's uncertainty is known.
@@ -173,6 +174,8 @@ def shakemap_map(
     p_cut : float                     the probability above which a cell is ``liquefiable``
     memory : int, optional            memory budget [bytes] of reading the grids (default
                                       :func:`seisliq.maps.budget.default_budget`)
+    shaking_sigma : str               "integrate" (default: p over the lognormal PGA) or
+                                      "median" (p at the median PGA)
 
     Inputs with no usable value are refused (ValueError naming the file): shaking NaN,
     infinite or negative at every cell, σ of ln PGA NaN at every cell with usable shaking, a
@@ -226,6 +229,7 @@ def shakemap_map(
                 soil_uncertainty,
                 p_cut,
                 memory,
+                shaking_sigma,
             )
         )
         names[names.index("liquefiable") : names.index("liquefiable")] = [
@@ -357,7 +361,15 @@ def _refuse_unusable(sm: ShakeMapGrid, shake_flag, inside, target: Grid) -> None
 
 
 def _probability(
-    shakemap, uncertainty_xml, target, out, soil_values, soil_uncertainty, p_cut, memory=None
+    shakemap,
+    uncertainty_xml,
+    target,
+    out,
+    soil_values,
+    soil_uncertainty,
+    p_cut,
+    memory=None,
+    shaking_sigma="integrate",
 ):
     """pga_median, pga_sigma_ln, p_liquefaction, the p-based liquefiable and the domain flag
     (``sigma_unusable`` where σ is NaN) of a ShakeMap map; ValueError naming the σ's file when
@@ -393,6 +405,7 @@ def _probability(
         g=STANDARD_GRAVITY,
         p_cut=p_cut,
         outside_flag="outside_shakemap",
+        shaking_sigma=shaking_sigma,
     )
     liq = np.where(
         out["domain_flag"] == FLAG["computed"],

@@ -34,6 +34,25 @@ def auto_bbox(event: Event, reach: float) -> tuple[float, float, float, float]:
     return (event.longitude - half_lon, south, event.longitude + half_lon, north)
 
 
+def _summarize_sites(ds: xr.Dataset) -> str:
+    """A map on sites: per model, the mean P and the sites with P >= the map's p_cut."""
+    n = ds.sizes["site"]
+    cut = float(ds.attrs.get("p_cut", 0.5))
+    lines = [f"{ds.attrs.get('title', '')}\n  {n} sites"]
+    for name in ds.data_vars:
+        if not str(name).startswith("p_liquefaction"):
+            continue
+        p = np.asarray(ds[name].values, dtype=np.float64)
+        known = np.isfinite(p)
+        mean = float(p[known].mean()) if known.any() else float("nan")
+        model = ds[name].attrs.get("liquefaction_model", "buoyancy")
+        lines.append(
+            f"  {model}: mean P {mean:.3g} over {int(known.sum())} sites, "
+            f"P >= {cut:g} at {int((p[known] >= cut).sum())}"
+        )
+    return "\n".join(lines)
+
+
 #: Rows of a written map read at a time by :func:`summarize` (memory stays bounded by a band).
 SUMMARY_ROWS = 256
 
@@ -45,6 +64,8 @@ def summarize(path: str | os.PathLike) -> str:
     memory is summarized in bounded memory.
     """
     with xr.open_dataset(path) as ds:
+        if "site" in ds.dims:
+            return _summarize_sites(ds)
         grid = Grid(ds["lon"].values, ds["lat"].values)
         title = ds.attrs.get("title", "")
         head = f"{title}\n  grid {grid.shape[0]} x {grid.shape[1]} cells"

@@ -1,0 +1,232 @@
+"""A map on sites: the points of a site CSV instead of a grid (``seisliq map --sites CSV``).
+
+The gmm route evaluates the ground-motion model at the sites (their ``vs30`` column, else the
+request's Vs30); the shakemap route interpolates the ShakeMap and its uncertainty bilinearly
+at them (NaN outside its nodes). Buoyancy's ``p_liquefaction`` is the chain of
+:mod:`seisliq.maps.probabilistic` with the sites' ``gwd`` as the water-table depth L (and their
+``mu``, ``rho_g``, ``layer_depth``, ``porosity`` where the CSV has them, else the soil's); every
+other model is :func:`seisliq.liquefaction.probability_given_shaking` on the same shaking
+(:mod:`seisliq.maps.models`). The sites are taken as given: no land mask.
+
+The Dataset has one dimension ``site`` (the CSV's rows, in order) with ``lon`` and ``lat``
+coordinates (CF discrete sampling geometry ``featureType = point``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from ..constants import G
+from ..fields.shakemap_grid import read_shakemap
+from ..fields.soil import DEFAULT_VS30, SOIL_FIELDS, SoilFields
+from ..geo import epicentral_km
+from ..grids.budget import check_in_memory
+from ..grids.cf import DOMAIN_FLAGS, VARIABLE_ATTRS
+from ..grids.geo import _fractional_index
+from ..groundmotion import ShakingField
+from ..groundmotion.gmm import gmm_shaking
+from .default import default_scenario, load_scenario
+from .models import check_sites, model_attrs, model_probabilities, read_sites
+from .probabilistic import probability_chain
+
+__all__ = ["SITE_VARIABLES", "at_points", "sites_map"]
+
+#: The variables of a site map (buoyancy's first four only where buoyancy is named).
+SITE_VARIABLES = (
+    "epicentral_distance",
+    "pga_median",
+    "pga_sigma_ln",
+    "pgv_median",
+    "pgv_sigma_ln",
+    "vs30",
+    "water_table_depth",
+    "gamma_l",
+    "p_liquefaction",
+    "liquefiable",
+    "domain_flag",
+)
+_BUOYANCY_ONLY = ("gamma_l", "p_liquefaction", "liquefiable")
+
+
+def at_points(
+    src_lon: NDArray, src_lat: NDArray, values: NDArray, lon: NDArray, lat: NDArray
+) -> NDArray[np.float64]:
+    """Bilinear interpolation of a regular-grid field at points (the weights of
+    :func:`seisliq.grids.geo.bilinear`): NaN outside the nodes or where a corner with weight is
+    NaN."""
+    sx, sy = np.asarray(src_lon, float), np.asarray(src_lat, float)
+    v = np.asarray(values, dtype=np.float64)
+    x = _fractional_index(sx, np.asarray(lon, float))
+    y = _fractional_index(sy, np.asarray(lat, float))
+    ok = np.isfinite(x) & np.isfinite(y)
+    x0 = np.minimum(np.where(ok, np.floor(x), 0).astype(np.intp), max(sx.size - 2, 0))
+    y0 = np.minimum(np.where(ok, np.floor(y), 0).astype(np.intp), max(sy.size - 2, 0))
+    x1, y1 = np.minimum(x0 + 1, sx.size - 1), np.minimum(y0 + 1, sy.size - 1)
+    wx, wy = np.where(ok, x - x0, 0.0), np.where(ok, y - y0, 0.0)
+    total = np.zeros(x.shape)
+    poisoned = ~ok
+    for yi, xi, w in (
+        (y0, x0, (1 - wy) * (1 - wx)),
+        (y0, x1, (1 - wy) * wx),
+        (y1, x0, wy * (1 - wx)),
+        (y1, x1, wy * wx),
+    ):
+        c = v[yi, xi]
+        total += np.where(w > 0, c, 0.0) * w
+        poisoned |= (w > 0) & np.isnan(c)
+    return np.where(poisoned, np.nan, total)
+
+
+def _event_and_soil(req, budget):
+    """(event, soil, the ShakeMap or None) of the request, as a grid map resolves them."""
+    sm = None
+    soil = req.soil
+    event = req.event
+    if req.shaking == "shakemap":
+        sm = read_shakemap(
+            req.shakemap, fields=("PGA", "PGV"), optional_fields=("STDPGA",), memory=budget
+        )
+        event = sm.to_event()
+        soil = soil if soil is not None else "sand"
+    elif event is None:
+        event, _, soil0, _ = (
+            load_scenario(req.scenario) if req.scenario is not None else default_scenario()
+        )
+        soil = soil if soil is not None else soil0
+    soil = soil if soil is not None else "clay"
+    soil = SoilFields.from_soil(soil) if isinstance(soil, str) else soil
+    if req.soil_overrides:
+        soil = soil.replace(**req.soil_overrides)
+    if req.water_table_depth is not None:
+        soil = soil.replace(water_table_depth=float(req.water_table_depth))
+    if req.threshold != soil.threshold:
+        soil = soil.replace(threshold=req.threshold)
+    return event, soil, sm
+
+
+def _shaking_at(req, event, sm, lon, lat, vs30, budget):
+    """(ShakingField at the sites, g of its PGA, the flag of sites it does not cover)."""
+    if req.shaking == "gmm":
+        from .request import _gmm_kwargs
+
+        return gmm_shaking(event, lon, lat, vs30, **_gmm_kwargs(req)), G, "beyond_gmm_distance"
+    from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
+
+    nodes = shakemap_shaking(sm, req.uncertainty_xml, memory=budget)
+    shape = (sm.lat.size, sm.lon.size)
+    values = {
+        name: at_points(sm.lon, sm.lat, getattr(nodes, name).reshape(shape), lon, lat)
+        for name in ("pga_median", "pga_sigma_ln", "pgv_median", "pgv_sigma_ln")
+    }
+    field = ShakingField("shakemap", nodes.model, attrs=nodes.attrs, **values)
+    return field, STANDARD_GRAVITY, "outside_shakemap"
+
+
+def sites_map(req, budget: int):
+    """(Dataset on the sites, {}, notes) of a request with ``sites`` (module docstring); every
+    model's site inputs are checked before the shaking is computed."""
+    from .request import _p_cut, _soil_uncertainty
+
+    table = read_sites(req.sites)
+    n = len(table)
+    check_in_memory(n, budget, len(SITE_VARIABLES) + len(req.models))
+    checked = check_sites(req.models, table)
+    event, soil, sm = _event_and_soil(req, budget)
+    from .scenario import check_map_event
+
+    check_map_event(event)
+    buoy = next((m for m in req.models if m.name == "buoyancy"), None)
+    soil_cells = {k: np.asarray(getattr(soil, k), dtype=np.float64) for k in SOIL_FIELDS}
+    overrides = {"gwd": "water_table_depth", "mu": "mu", "rho_g": "rho_g",
+                 "layer_depth": "layer_depth", "porosity": "porosity"}  # fmt: skip
+    if buoy is not None:
+        from ..liquefaction import site_inputs
+
+        present = {c: table[c] for c in overrides if c in table.columns}
+        if present:  # the columns buoyancy reads, checked as its model checks them
+            bs = site_inputs(buoy, {"gwd": present.get("gwd", soil.water_table_depth), **present})
+            for col, field in overrides.items():
+                if col in present:
+                    soil_cells[field] = np.asarray(bs[col], dtype=np.float64)
+    if np.ndim(soil.water_table_depth) or any(np.ndim(v) > 1 for v in soil_cells.values()):
+        raise ValueError("soil: a map on sites takes a uniform soil (per-site values as columns)")
+    if "vs30" in table.columns:  # the GMM's site term, checked as the models check it
+        vs30 = next((np.asarray(s["vs30"]) for s in checked.values() if "vs30" in s.values), None)
+        if vs30 is None:
+            from ..liquefaction.base import _numeric
+            from ..liquefaction.openquake import VS30
+
+            vs30 = _numeric("sites", VS30, table["vs30"].to_numpy(), n)
+    else:
+        vs30 = np.full(n, float(req.vs30) if req.vs30 is not None else DEFAULT_VS30)
+    lon, lat = table["lon"].to_numpy(), table["lat"].to_numpy()
+    shaking, g, outside = _shaking_at(req, event, sm, lon, lat, vs30, budget)
+    soil_dict = {k: np.broadcast_to(v, (n,)) for k, v in soil_cells.items()}
+    soil_dict["rho_w"], soil_dict["threshold"] = soil.rho_w, soil.threshold
+    chain = probability_chain(
+        shaking,
+        soil_dict,
+        np.ones(n, dtype=bool),
+        _soil_uncertainty(req),
+        g=g,
+        p_cut=_p_cut(req),
+        outside_flag=outside,
+        shaking_sigma=req.modes.get("buoyancy", "integrate"),
+    )
+    chain["epicentral_distance"] = epicentral_km(event.latitude, event.longitude, lat, lon)
+    chain["vs30"] = vs30
+    chain["water_table_depth"] = np.asarray(soil_dict["water_table_depth"], dtype=np.float64)
+    found = model_probabilities(
+        req.models,
+        req.modes,
+        {k: table[k].to_numpy() for k in table.columns},
+        shaking.pga_median,
+        shaking.pga_sigma_ln,
+        shaking.pgv_median,
+        shaking.pgv_sigma_ln,
+        event.magnitude,
+        g,
+        np.isfinite(shaking.pga_median),
+    )
+    names = [v for v in SITE_VARIABLES if buoy is not None or v not in _BUOYANCY_ONLY]
+    data = {}
+    for name in names:
+        attrs = dict(VARIABLE_ATTRS.get(name, {}))
+        if name == "p_liquefaction":
+            attrs.update(model_attrs(buoy, req.modes["buoyancy"]))
+        if name == "domain_flag":
+            attrs["flag_values"] = np.array(sorted(DOMAIN_FLAGS), dtype=np.int8)
+            attrs["flag_meanings"] = " ".join(DOMAIN_FLAGS[k] for k in sorted(DOMAIN_FLAGS))
+        data[name] = ("site", np.asarray(chain[name]), attrs)
+    for name, (p, attrs) in found.items():
+        data[name] = ("site", p, attrs)
+    model_names = [m.name for m in req.models]
+    ds = xr.Dataset(
+        data,
+        coords={
+            "site": ("site", np.arange(n), {"long_name": "row of the site CSV (0 = the first)"}),
+            "lon": ("site", lon, {"units": "degrees_east", "standard_name": "longitude"}),
+            "lat": ("site", lat, {"units": "degrees_north", "standard_name": "latitude"}),
+        },
+    )
+    ds.attrs = {
+        "Conventions": "CF-1.8",
+        "featureType": "point",
+        "title": f"Probability of liquefaction at {n} sites, {', '.join(model_names)}: "
+        f"Mw {event.magnitude:g} {event.name}".replace("  ", " "),
+        "institution": "seisliq",
+        **event.attrs(),
+        **soil.attrs(),
+        **shaking.attrs,
+        **_soil_uncertainty(req).attrs(),
+        "sites": str(req.sites) if not hasattr(req.sites, "columns") else "a DataFrame",
+        "land_mask": "none (the sites are given)",
+        "p_cut": _p_cut(req),
+        "liquefaction_models": ", ".join(model_names),
+        "shaking_sigma": ", ".join(f"{k}: {v}" for k, v in req.modes.items()),
+        "gravity": g,
+    }
+    ds.attrs = {k: v for k, v in ds.attrs.items() if v is not None}
+    return ds, {}, [f"{n} sites of {ds.attrs['sites']}"]
