@@ -4,17 +4,19 @@ The upstream software is USGS gmprocess (the readers the corpus's files come wit
 ../shared/data/strong_motion_world/PROVENANCE.md). Two steps, because gmprocess lives in its own
 virtual environment (it pins an older NumPy):
 
-1. ``<gmprocess python> benchmarks/records_upstream_pga.py reference OUT.csv`` -- every waveform
+1. ``<gmprocess python> benchmarks/upstream/records_pga.py reference OUT.csv`` -- every waveform
    file read by gmprocess 2.8.0's ``read_data`` (its units: cm/s2 -> m/s2; MiniSEED with the
    folder's StationXML read by ObsPy, the response removed to acceleration, water level 60),
    then the chain of ``records_bench.py``'s lean gmprocess configuration, applied with ObsPy to
    every trace: linear detrend, demean, 5 % Hann taper, 4-pole zero-phase Butterworth band-pass
    0.1-40 Hz (0.45 x the sampling rate when that is lower). Per channel: max |a| [m/s2].
-2. ``python benchmarks/records_upstream_pga.py compare OUT.csv`` -- seisliq's batch on the same
+2. ``python benchmarks/upstream/records_pga.py compare OUT.csv`` -- seisliq's batch on the same
    folders; a station's PGA is the largest horizontal channel (seisliq: its records' pga_m_s2,
    baseline-corrected, not band-passed); prints each record and the count within 5 %.
 
 A channel is vertical when its code ends in Z/U or its StationXML dip is beyond 45 degrees.
+It lives in a folder of its own: it needs gmprocess, so it has no ``--smoke`` run in the
+suite (``tests/test_benchmarks_smoke.py`` runs the scripts of ``benchmarks/`` itself).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import sys
 import warnings
 from pathlib import Path
 
-WORLD = Path(__file__).resolve().parents[2] / "shared" / "data" / "strong_motion_world"
+WORLD = Path(__file__).resolve().parents[3] / "shared" / "data" / "strong_motion_world"
 #: relative departure counted as agreement
 RTOL = 0.05
 
