@@ -66,6 +66,7 @@ __all__ = [
     "dominant_frequency",
     "energy_density",
     "energy_from_magnitude",
+    "frequency_law_split",
     "hypocentral_distance",
     "magnitude_from_energy",
     "magnitude_limit",
@@ -117,9 +118,9 @@ class RecordsFrequencyLaw(NamedTuple):
     sigma_log10: float
     source: str
 
-    def log10_frequency(self, log10_r, mw):
+    def log10_frequency(self, log10_r, magnitude):
         """log10 f at log10 r and Mw (no checks)."""
-        return self.intercept + self.distance_slope * log10_r + self.magnitude_slope * mw
+        return self.intercept + self.distance_slope * log10_r + self.magnitude_slope * magnitude
 
 
 _RECORDS_LAW: list[RecordsFrequencyLaw] = []
@@ -147,8 +148,9 @@ def records_frequency_law() -> RecordsFrequencyLaw:
     return _RECORDS_LAW[0]
 
 
-def _law_split(frequency_law: str) -> float:
-    """log10 of eq 7's branch distance; -inf for the records law (one branch)."""
+def frequency_law_split(frequency_law: str) -> float:
+    """log10 of eq 7's branch distance [log10 km] of a frequency law (:data:`FREQUENCY_LAWS`);
+    -inf for the records law (one branch). An unknown law is a ValueError naming the laws."""
     if frequency_law == "records":
         return -np.inf
     try:
@@ -157,6 +159,10 @@ def _law_split(frequency_law: str) -> float:
         raise ValueError(
             f"frequency_law must be one of {', '.join(FREQUENCY_LAWS)}, got {frequency_law!r}"
         ) from None
+
+
+#: kept while seisliq.hazard imports the old private name (issue 23 moves it)
+_law_split = frequency_law_split
 
 
 def _records_magnitude(frequency_law: str, magnitude) -> np.ndarray | None:
@@ -256,7 +262,7 @@ def dominant_frequency(
     frequency_law : {"paper", "capped", "records"}  see the module docstring
     magnitude : array_like       Mw; needed by (and only used by) the records law
     """
-    split = _law_split(frequency_law)
+    split = frequency_law_split(frequency_law)
     m = _records_magnitude(frequency_law, magnitude)
     (r,) = as_float64(hypocentral_km=hypocentral_km)
     if m is not None:
@@ -402,7 +408,7 @@ def magnitude_limit(
                               with ``"records"`` the limit is the closed form of the module
                               docstring (the records law depends on Mw itself)
     """
-    split = _law_split(frequency_law)
+    split = frequency_law_split(frequency_law)
     check_errors(errors)
     d, p = as_float64(epicentral_km=epicentral_km, depth_km=depth_km)
     bad = domain(errors, depth_km=(below(p, 0.0), ">= 0 km"))
@@ -549,7 +555,7 @@ def max_distance(
     Parameters are those of :func:`magnitude_limit`, with ``mw`` (moment magnitude) in place
     of the distance.
     """
-    split = _law_split(frequency_law)
+    split = frequency_law_split(frequency_law)
     check_errors(errors)
     mw, p = as_float64(mw=mw, depth_km=depth_km)
     bad = domain(

@@ -99,7 +99,7 @@ def paper_shaking(
     frequency_law : str          eq 7 (``"paper"``, ``"capped"``) or the records law
                                  (``"records"``); σ_ln is that law's residual against records
     """
-    seismic._law_split(frequency_law)  # a clear error for an unknown law
+    seismic.frequency_law_split(frequency_law)  # a clear error for an unknown law
     r = np.asarray(hypocentral_km, dtype=np.float64).ravel()
     rho = np.broadcast_to(np.asarray(rho_g, dtype=np.float64), r.shape)
     f = np.asarray(

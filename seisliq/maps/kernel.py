@@ -306,7 +306,7 @@ def chain_into(
 def r_split_of(frequency_law: str) -> float:
     """Hypocentral distance [km] up to which eq 7 is on its near branch (as seismic); 0 for the
     records law (no near branch)."""
-    split = seismic._law_split(frequency_law)
+    split = seismic.frequency_law_split(frequency_law)
     return BRANCH_DISTANCE_KM if split == 1.5 else 10.0**split
 
 
