@@ -10,11 +10,12 @@ duration; :mod:`~seisliq.records.compare` checks them against the paper's eqs 1,
 
 from ..events import Event, match_event, read_catalog, read_events
 from . import _obspy  # noqa: F401  (first: ObsPy with its import-time warning filtered)
-from .batch import BatchResult, process_records, record_metrics, write_csv
+from .batch import BatchResult, process_records, write_csv
 from .compare import compare_with_theory
 from .metrics import ComponentMetrics, Processing, component_metrics, konno_ohmachi
 from .reading import Component, Problem, Record, read_folder
 from .request import RecordsRequest, RecordsRun, run_records
+from .rows import record_metrics
 from .units import UnitError, UserUnits
 
 __all__ = [

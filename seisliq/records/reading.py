@@ -22,14 +22,13 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from obspy import read_inventory
 
-from .._xml import check_xml
-from ..events import Event, read_events
+from ..events import Event
 from .event_check import EventCheck, assign_event
 from .formats import SAMPLING_RATE_RANGE_HZ, TRUNCATION_NOTE, check_sampling_rate, read_waveforms
 from .headers import POSITION_NOTE, header_coords, header_event, inventory_coords
-from .memory import RecordMemoryError, check_metadata, check_samples, default_budget
+from .memory import RecordMemoryError, check_samples, default_budget
+from .metadata import META_SUFFIXES, read_metadata
 from .metrics import Processing
 from .paths import Problem, expand_paths, path_text, scan_paths
 from .readers import FormatError, NotATimeSeries
@@ -37,6 +36,7 @@ from .readers._common import CUT_NOTE
 from .units import STANDARD_GRAVITY, UnitError, UserUnits, gravity_scale, to_acceleration
 
 __all__ = [
+    "META_SUFFIXES",
     "Component",
     "Problem",
     "Record",
@@ -49,8 +49,6 @@ __all__ = [
 
 HORIZONTAL = frozenset({"E", "N", "1", "2", "EW", "NS"})
 VERTICAL = frozenset({"Z", "3", "UD"})
-#: suffixes tried as metadata (StationXML, QuakeML, catalogs) before waveforms
-META_SUFFIXES = frozenset({".xml", ".quakeml", ".qml", ".json", ".geojson", ".csv"})
 #: Largest plausible peak ground acceleration [g]: the largest recorded is about 4.4 g
 #: (IWTH25, 2008 Iwate-Miyagi Nairiku; Aoi et al. 2008, Science 322, 727-730,
 #: doi:10.1126/science.1163113); 10 g leaves room for a larger one, not for a corrupt sample
@@ -136,28 +134,6 @@ def _split_channel(channel: str) -> tuple[str, str]:
     if len(c) == 3:
         return c[2], c[:2]
     return c, ""
-
-
-def read_metadata(path: Path, memory: int | None = None) -> tuple[str, object]:
-    """Read a metadata file: ("inventory", Inventory) or ("events", [Event]); ValueError else.
-
-    Every XML document goes through :func:`seisliq._xml.check_xml` first, and a file whose
-    parsing would pass the memory budget (``memory`` [bytes], default
-    :func:`seisliq.records.memory.default_budget`) is refused from its size."""
-    check_metadata(path, memory, f"metadata {path_text(path)}")
-    suffix = path.suffix.lower()
-    if suffix in (".xml", ".quakeml", ".qml"):
-        check_xml(path, f"metadata {path_text(path)}")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return "inventory", read_inventory(str(path))
-        except Exception:  # not StationXML: try QuakeML below
-            pass
-    events = read_events(path, memory=memory)
-    if not events:
-        raise ValueError("no earthquake in it (not an event catalog)")
-    return "events", events
 
 
 def _implausible_peak(acc: np.ndarray) -> str:
