@@ -157,29 +157,15 @@ def _decimals(token: str) -> int:
     return len(mantissa.split(".", 1)[1]) if "." in mantissa else -1
 
 
-def read(path: str | Path) -> Stream:
-    """Stream of an AFAD file: its three acceleration components, in column order [m s-2]."""
-    from obspy import Stream
-
+def _sampling(header: dict, path) -> tuple[int, float]:
+    """(NUMBER OF DATA, SAMPLING INTERVAL [s]), checked."""
     from ._common import check_sampling_rate
 
-    lines = read_lines(path, NAME)
-    if not lines or _TITLE.search(next((ln for ln in lines if ln.strip()), "")) is None:
-        raise FormatError("AFAD title 'STRONG GROUND MOTION RECORDS OF TURKIYE' not found")
-    header, k, columns = _header(lines)
-    notes: list[str] = []
-    station = _required(header, "STATION ID")[1]
-    if not re.fullmatch(r"[A-Za-z0-9]{1,5}", station):
-        raise FormatError(f"AFAD STATION ID {station!r} is not a station code (1-5 characters)")
-    lat, lon = _position(_required(header, "STATION COORDINATES")[1], "STATION COORDINATES")
-    elevation = _float(header, "STATION ALTITUDE")
-    start, _ = _time(_required(header, "RECORD TIME")[1], "RECORD TIME", notes)
     npts_text = _required(header, "NUMBER OF DATA")[1]
     if not re.fullmatch(r"\d+", npts_text) or not 2 <= int(npts_text) <= MAX_SAMPLES:
         raise FormatError(
             f"AFAD NUMBER OF DATA {npts_text!r} is not a sample count of 2 to {MAX_SAMPLES}"
         )
-    npts = int(npts_text)
     unit, _ = _required(header, "SAMPLING INTERVAL")
     if unit not in _INTERVAL_UNITS and unit:
         raise FormatError(f"AFAD SAMPLING INTERVAL unit {unit!r} is not sec or ms")
@@ -190,7 +176,11 @@ def read(path: str | Path) -> Stream:
         check_sampling_rate(1.0 / delta, f"AFAD SAMPLING INTERVAL of {Path(path).name}")
     except ValueError as exc:
         raise FormatError(str(exc)) from None
-    pga_unit, pga_text = header.get("RAW PGA VALUES", ("", ""))
+    return int(npts_text), delta
+
+
+def _units(header: dict) -> tuple[str, float]:
+    pga_unit = header.get("RAW PGA VALUES", ("", ""))[0]
     stated_unit = header.get("UNITS", ("", ""))[1].strip().lower() or pga_unit
     units = _UNITS.get(stated_unit.replace(" ", "").replace("^", ""))
     if units is None:
@@ -198,9 +188,11 @@ def read(path: str | Path) -> Stream:
             f"AFAD units {stated_unit!r} unknown: the header needs 'RAW PGA VALUES (gal)' or "
             "a UNITS key naming an acceleration unit"
         )
-    factor = ACCELERATION_UNITS[units]
+    return units, ACCELERATION_UNITS[units]
 
-    body = lines[k + 1 :]
+
+def _table(body: list[str], npts: int) -> np.ndarray:
+    """The ``npts`` rows of three samples; a count that disagrees or a cut number refused."""
     tokens = " ".join(body).split()
     try:
         table = np.array(tokens, dtype=np.float64)
@@ -225,8 +217,28 @@ def read(path: str | Path) -> Stream:
         )
     if not np.all(np.isfinite(table)):
         raise FormatError("AFAD samples: non-finite values")
-    table = table.reshape(npts, 3)
+    return table.reshape(npts, 3)
 
+
+def read(path: str | Path) -> Stream:
+    """Stream of an AFAD file: its three acceleration components, in column order [m s-2]."""
+    from obspy import Stream
+
+    lines = read_lines(path, NAME)
+    if not lines or _TITLE.search(next((ln for ln in lines if ln.strip()), "")) is None:
+        raise FormatError("AFAD title 'STRONG GROUND MOTION RECORDS OF TURKIYE' not found")
+    header, k, columns = _header(lines)
+    notes: list[str] = []
+    station = _required(header, "STATION ID")[1]
+    if not re.fullmatch(r"[A-Za-z0-9]{1,5}", station):
+        raise FormatError(f"AFAD STATION ID {station!r} is not a station code (1-5 characters)")
+    lat, lon = _position(_required(header, "STATION COORDINATES")[1], "STATION COORDINATES")
+    elevation = _float(header, "STATION ALTITUDE")
+    start, _ = _time(_required(header, "RECORD TIME")[1], "RECORD TIME", notes)
+    npts, delta = _sampling(header, path)
+    units, factor = _units(header)
+    table = _table(lines[k + 1 :], npts)
+    pga_text = header.get("RAW PGA VALUES", ("", ""))[1]
     peaks = dict(re.findall(rf"\((N-S|E-W|U-D)\)\s*({_NUMBER})", pga_text, re.I))
     event = _event(header)
     traces = []
