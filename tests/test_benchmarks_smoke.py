@@ -451,6 +451,9 @@ CHECKS = {
     "records_bench": check_records,
     "maps_bench": check_maps,
     "hazard_bench": check_hazard,
+    # the benchmark states its own check (every compared cell within 4 Monte-Carlo standard
+    # errors of the engine's event-based rate, >= 10 cells per model, a positive ratio)
+    "liquefaction_models_bench": lambda module, out: module.check_output(out),
 }
 
 
