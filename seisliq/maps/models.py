@@ -184,9 +184,11 @@ def read_sites(path: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
         bad = ~(np.isfinite(v) & (v >= lo) & (v <= hi))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
+            raw = table[col].iloc[i]
+            shown = f"{float(raw):g}" if isinstance(raw, int | float | np.number) else repr(raw)
             raise SiteTableError(
                 f"sites {name}: column {col!r} row {i + 1} (1 = the first site): "
-                f"{table[col].iloc[i]!r} out of domain (allowed finite, {lo:g} to {hi:g} "
+                f"{shown} out of domain (allowed finite, {lo:g} to {hi:g} "
                 f"degrees; {int(bad.sum())} bad value(s))"
             )
         table[col] = v
