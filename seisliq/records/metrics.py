@@ -252,6 +252,43 @@ def _husid_times(husid: NDArray[np.float64], dt: float, lo: float, hi: float) ->
     return float(t_hi - t_lo)
 
 
+def _band_pass_gain(fp: NDArray[np.float64], f_hp: float, f_lp: float, poles: int):
+    """The causal Butterworth band-pass amplitude 1 / ((1 + (f_hp/f)^2n)(1 + (f/f_lp)^2n)) at
+    the frequencies ``fp`` [Hz] (in place on two temporaries)."""
+    order2 = 2 * poles
+    lo = f_hp / fp
+    lo **= order2
+    lo += 1.0
+    gain = fp / f_lp
+    gain **= order2
+    gain += 1.0
+    gain *= lo
+    del lo
+    np.divide(1.0, gain, out=gain)
+    return gain
+
+
+def _smoothed_peak(fp, fas, f_hp: float, f_lp: float) -> tuple[NDArray[np.float64], float]:
+    """The Konno-Ohmachi smoothed amplitude spectrum on :data:`LOG_GRID` (NaN outside the pass
+    band) and the frequency of its peak [Hz] (NaN when it has none)."""
+    centers_in = (LOG_GRID >= f_hp) & (LOG_GRID <= f_lp)
+    smooth = np.full(LOG_GRID.shape, np.nan)
+    reach = 10.0 ** (_KO_CUTOFF / KONNO_OHMACHI_B)
+    near = (fp >= f_hp / reach) & (fp <= f_lp * reach)
+    if near.any() and centers_in.any():
+        smooth[centers_in] = konno_ohmachi_binned(fp[near], fas[near], LOG_GRID[centers_in])
+    if np.all(np.isnan(smooth)) or not np.nanmax(smooth) > 0:
+        return smooth, np.nan
+    return smooth, peak_frequency(smooth)
+
+
+def _mean_period_sums(fp, fas, dt: float) -> tuple[float, float]:
+    """The sums of the Rathje et al. (1998) mean period over its band: (sum C^2/f, sum C^2)."""
+    band = (fp >= RATHJE_BAND_HZ[0]) & (fp <= min(RATHJE_BAND_HZ[1], 0.5 / dt))
+    c2 = fas[band] ** 2
+    return float(np.sum(c2 / fp[band])), float(np.sum(c2))
+
+
 def component_metrics(
     acceleration: ArrayLike, dt: float, processing: Processing | None = None
 ) -> ComponentMetrics:
@@ -314,16 +351,7 @@ def component_metrics(
     fp = sfft.rfftfreq(nfft, dt)[1:]
     fas = np.abs(spec[1:])
     fas *= dt
-    order2 = 2 * p.poles
-    lo = f_hp / fp
-    lo **= order2
-    lo += 1.0
-    gain = fp / f_lp
-    gain **= order2
-    gain += 1.0
-    gain *= lo
-    del lo
-    np.divide(1.0, gain, out=gain)
+    gain = _band_pass_gain(fp, f_hp, f_lp, p.poles)
     vspec = spec  # the spectrum becomes the velocity's in place (its amplitudes are in fas)
     del spec
     vspec[0] = 0.0
@@ -334,20 +362,8 @@ def component_metrics(
     del vspec
 
     # 4. spectrum: smoothed peak and Rathje mean period
-    centers_in = (LOG_GRID >= f_hp) & (LOG_GRID <= f_lp)
-    smooth = np.full(LOG_GRID.shape, np.nan)
-    reach = 10.0 ** (_KO_CUTOFF / KONNO_OHMACHI_B)
-    near = (fp >= f_hp / reach) & (fp <= f_lp * reach)
-    if near.any() and centers_in.any():
-        smooth[centers_in] = konno_ohmachi_binned(fp[near], fas[near], LOG_GRID[centers_in])
-    if np.all(np.isnan(smooth)) or not np.nanmax(smooth) > 0:
-        f_dom = np.nan
-    else:
-        f_dom = peak_frequency(smooth)
-    band = (fp >= RATHJE_BAND_HZ[0]) & (fp <= min(RATHJE_BAND_HZ[1], 0.5 / dt))
-    c2 = fas[band] ** 2
-    tm_num = float(np.sum(c2 / fp[band]))
-    tm_den = float(np.sum(c2))
+    smooth, f_dom = _smoothed_peak(fp, fas, f_hp, f_lp)
+    tm_num, tm_den = _mean_period_sums(fp, fas, dt)
     t_m = tm_num / tm_den if tm_den > 0 else np.nan
     return ComponentMetrics(
         pga=pga,
