@@ -193,46 +193,44 @@ def _epicentral(event, station) -> float | None:
     return None if station is None else epicentral_km(event.latitude, event.longitude, *station)
 
 
-def assign_event(record, events: list, header_event=None) -> None:
-    """Give ``record`` its earthquake, checked (sets ``event``, ``epicentral_km``,
-    ``event_source``, ``event_check`` and ``rejected_events``).
+class _Assignment:
+    """One record's earthquake being assigned: what the record says (start, end, station,
+    start known, the header's origin) and the steps of :func:`assign_event`."""
 
-    Catalog events first: the candidate of :func:`seisliq.events.match_event` (waves in the
-    record, largest eq-6 energy) must also pass :func:`check_event`; a record without a start
-    time takes the catalog event nearest to its header's origin, accepted only when the two
-    origins agree. Then the file header's own event (K-NET, SAC, the text formats), which must
-    pass the same check. An event that fails is listed in ``rejected_events`` with the reason,
-    and nothing is computed against it.
-    """
-    comps = record.components
-    coords = record.station_coords
-    start = min(c.starttime for c in comps)
-    end = max(c.endtime for c in comps)
-    start_known = all(getattr(c, "start_time_known", True) for c in comps)
-    stated = next((c for c in comps if getattr(c, "header_origin", None) is not None), None)
-    origin = stated.header_origin if stated else None
-    precision = stated.header_origin_precision_s if stated else 1.0
+    def __init__(self, record) -> None:
+        comps = record.components
+        self.record = record
+        self.coords = record.station_coords
+        self.start = min(c.starttime for c in comps)
+        self.end = max(c.endtime for c in comps)
+        self.start_known = all(getattr(c, "start_time_known", True) for c in comps)
+        stated = next((c for c in comps if getattr(c, "header_origin", None) is not None), None)
+        self.origin = stated.header_origin if stated else None
+        self.precision = stated.header_origin_precision_s if stated else 1.0
 
-    def strict(event) -> EventCheck:
+    def strict(self, event) -> EventCheck:
         return check_event(
             event,
-            start,
-            coords,
-            start_known=start_known,
-            header_origin=origin,
-            header_origin_precision_s=precision,
+            self.start,
+            self.coords,
+            start_known=self.start_known,
+            header_origin=self.origin,
+            header_origin_precision_s=self.precision,
         )
 
-    def reject(event, check: EventCheck) -> None:
+    def reject(self, event, check: EventCheck) -> None:
+        record = self.record
         record.rejected_events.append(f"{event.id or event.source}: {check.reason}")
         if record.event_check is None or record.event_check.usable:
             record.event_check = check
 
-    def use(event, check: EventCheck, source: str) -> None:
-        record.event, record.epicentral_km = event, _epicentral(event, coords)
-        record.event_source = source
-        record.event_check = check
+    def use(self, found: tuple, check: EventCheck, source: str) -> None:
+        """Give the record ``found`` = (event, epicentral distance [km] or None)."""
+        self.record.event, self.record.epicentral_km = found
+        self.record.event_source = source
+        self.record.event_check = check
 
+    @staticmethod
     def missed(event, check: EventCheck) -> EventCheck:
         """The wide rule rejected ``event`` though its origin time fits: say why."""
         if not check.usable:
@@ -246,61 +244,90 @@ def assign_event(record, events: list, header_event=None) -> None:
             check.window_s,
         )
 
-    timed = [e for e in events if e.time is not None]
-    if start_known:
+    def from_catalog(self, events: list) -> bool:
+        """Step 1: the catalog event whose waves are in the record and that fits its start
+        (without a start time: the one nearest to the header's origin); True when used."""
+        timed = [e for e in events if e.time is not None]
+        if not self.start_known:
+            if not timed:
+                return False
+            if self.origin is not None:
+                pick = min(timed, key=lambda e: abs(e.time - self.origin))
+            else:
+                pick = timed[0]
+            check = self.strict(pick)
+            if check.usable:
+                self.use((pick, _epicentral(pick, self.coords)), check, pick.source)
+                return True
+            self.reject(pick, check)
+            return False
+        notes = self.record.components[0].notes
         try:
-            found = match_event(events, start, end, coords)
+            found = match_event(events, self.start, self.end, self.coords)
         except ValueError as exc:  # coordinates out of range in a header or catalog
-            comps[0].notes.append(f"event match failed: {exc}")
+            notes.append(f"event match failed: {exc}")
             found = None
         if events and found is None:
-            comps[0].notes.append(
+            notes.append(
                 f"none of {len(events)} catalog event(s) can have shaken this record "
                 "(origin time, P arrival and record window disagree)"
             )
             if timed:
-                nearest = min(timed, key=lambda e: abs(e.time - start))
-                reject(nearest, missed(nearest, strict(nearest)))
-        if found is not None:
-            check = strict(found[0])
-            if check.usable:
-                record.event, record.epicentral_km = found
-                record.event_source = found[0].source
-                record.event_check = check
-                return
-            reject(found[0], check)
-    elif timed:
-        pick = min(timed, key=lambda e: abs(e.time - origin)) if origin is not None else timed[0]
-        check = strict(pick)
+                nearest = min(timed, key=lambda e: abs(e.time - self.start))
+                self.reject(nearest, self.missed(nearest, self.strict(nearest)))
+        if found is None:
+            return False
+        check = self.strict(found[0])
         if check.usable:
-            use(pick, check, pick.source)
-            return
-        reject(pick, check)
+            self.use(found, check, found[0].source)
+            return True
+        self.reject(found[0], check)
+        return False
 
-    header = next((c.header_event for c in comps if c.header_event is not None), None)
-    if header is None or header_event is None:
-        return
-    if not start_known:
+    def from_header(self) -> None:
+        """Step 2: the file header's own event, checked as a catalog's (without a start time
+        it cannot be: unverifiable)."""
+        record = self.record
+        comps = record.components
+        header = next((c.header_event for c in comps if c.header_event is not None), None)
+        if header is None:
+            return
+        if not self.start_known:
+            if record.event_check is None:
+                record.event_check = EventCheck(
+                    "unverifiable",
+                    f"no record start time; only the file's own header names the earthquake "
+                    f"({header.time}): give its catalog event to check it: not used",
+                    math.nan,
+                    lag_window(None),
+                )
+            return
+        try:
+            found = match_event([header], self.start, self.end, self.coords)
+        except ValueError:
+            found = None
+        check = self.strict(header)
+        if found is not None and check.usable:
+            self.use(found, check, "file header")
+            return
+        check = self.missed(header, check)
+        record.rejected_events.append(f"file header: {check.reason}")
         if record.event_check is None:
-            record.event_check = EventCheck(
-                "unverifiable",
-                f"no record start time; only the file's own header names the earthquake "
-                f"({header.time}): give its catalog event to check it: not used",
-                math.nan,
-                lag_window(None),
-            )
+            record.event_check = check
+
+
+def assign_event(record, events: list, header_event=None) -> None:
+    """Give ``record`` its earthquake, checked (sets ``event``, ``epicentral_km``,
+    ``event_source``, ``event_check`` and ``rejected_events``).
+
+    Catalog events first: the candidate of :func:`seisliq.events.match_event` (waves in the
+    record, largest eq-6 energy) must also pass :func:`check_event`; a record without a start
+    time takes the catalog event nearest to its header's origin, accepted only when the two
+    origins agree. Then the file header's own event (K-NET, SAC, the text formats), which must
+    pass the same check; ``header_event`` None leaves it out. An event that fails is listed in
+    ``rejected_events`` with the reason, and nothing is computed against it.
+    """
+    assignment = _Assignment(record)
+    if assignment.from_catalog(events) or header_event is None:
         return
-    try:
-        found = match_event([header], start, end, coords)
-    except ValueError:
-        found = None
-    check = strict(header)
-    if found is not None and check.usable:
-        record.event, record.epicentral_km = found
-        record.event_source = "file header"
-        record.event_check = check
-        return
-    check = missed(header, check)
-    record.rejected_events.append(f"file header: {check.reason}")
-    if record.event_check is None:
-        record.event_check = check
+    assignment.from_header()
