@@ -61,6 +61,44 @@ def test_site_list_run_writes_a_consistent_product(tmp_path, capsys):
     assert not list(tmp_path.glob("*.partial"))  # the checkpoint is cleared
 
 
+def test_the_command_is_one_library_call(tmp_path, capsys):
+    """seisliq hazard and run_hazard_to_file on a request built by hand write the same file:
+    every variable (values, dtype, attributes) and every global attribute but history (the
+    command line) and run_seconds (the wall time)."""
+    import xarray as xr
+
+    from seisliq.hazard import HazardRequest, HazardSettings, run_hazard_to_file
+
+    a, b = tmp_path / "cli.nc", tmp_path / "lib.nc"
+    rc = main(["hazard", "--sites", SITES, "--source-model", MODEL, "-o", str(a), "--gmm",
+               "BooreEtAl2014:0.4,ChiouYoungs2014:0.6", "--mu-branches", "3", "--disagg", "0,2",
+               "-T", "30", "--no-prune"])  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    settings = HazardSettings(gmm={"*": {"BooreEtAl2014": 0.4, "ChiouYoungs2014": 0.6}},
+                              mu_branches=3, investigation_time=30.0, prune=False)  # fmt: skip
+    req = HazardRequest(source_model=MODEL, sites=SITES, settings=settings, disagg=[0, 2])
+    result = run_hazard_to_file(req, b)
+    assert result.stats["sites_computed"] == 4
+    assert not list(tmp_path.glob("*.partial"))  # the checkpoint is cleared by both
+    with xr.open_dataset(a) as x, xr.open_dataset(b) as y:
+        assert sorted(x.variables) == sorted(y.variables)
+        assert "disaggregation" in x.variables
+        assert x.sizes["disagg_site"] == 2
+        for name in x.variables:
+            assert x[name].dtype == y[name].dtype, name
+            assert x[name].values.tobytes() == y[name].values.tobytes(), name
+            assert x[name].attrs.keys() == y[name].attrs.keys(), name
+            for k in x[name].attrs:
+                assert str(x[name].attrs[k]) == str(y[name].attrs[k]), (name, k)
+        skip = {"history", "run_seconds"}
+        assert {k for k in x.attrs if k not in skip} == {k for k in y.attrs if k not in skip}
+        for k in x.attrs.keys() - skip:
+            assert str(x.attrs[k]) == str(y.attrs[k]), k
+        assert x.attrs["investigation_time_yr"] == 30.0
+    # the command's summary is the result's (its last line: the rates, no timing)
+    assert capsys.readouterr().out.splitlines()[-1] == result.summary().splitlines()[-1]
+
+
 def test_gmm_weights_are_linear_and_fractiles_bracket_the_median():
     model = read_nrml(MODEL)
     sites = Sites.from_csv(SITES)

@@ -12,6 +12,7 @@ import argparse
 import math
 import sys
 from typing import NoReturn
+from urllib.parse import urlparse
 
 
 class Renamed(argparse.Action):
@@ -116,3 +117,17 @@ def size_bytes(text: str) -> int:
     if not (math.isfinite(value) and value >= 1 << 20):
         raise argparse.ArgumentTypeError(f"must be at least 1M, got {text!r}")
     return int(value)
+
+
+def warn_if_remote(address: str, prog: str) -> None:
+    """A dask scheduler runs the code its clients send; one on another machine can run code
+    here too (results are unpickled). Say so on stderr, as command ``prog``, when the
+    address is not this machine's (the one warning of ``seisliq map`` and ``seisliq hazard``)."""
+    host = urlparse(address if "://" in address else f"tcp://{address}").hostname or ""
+    if host not in ("localhost", "127.0.0.1", "::1", "") and not host.startswith("127."):
+        print(
+            f"{prog}: warning: --scheduler {address} is not on this machine: a dask "
+            "scheduler and its workers exchange pickled code and data; use only a cluster you "
+            "trust (see docs/maps.md, Security)",
+            file=sys.stderr,
+        )

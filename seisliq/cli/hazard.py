@@ -8,15 +8,30 @@ Examples::
         --gmm-weights "BooreEtAl2014:0.5,ChiouYoungs2014:0.5" -o hz.nc --plot hz.png
     seisliq hazard --route paper --sites sites.csv     # eq 8 with the records' scatter
 
-The options become a :class:`seisliq.hazard.run.HazardRequest`; the library does the rest.
+The options become a :class:`seisliq.hazard.run.HazardRequest`; one library call,
+:func:`seisliq.hazard.run.run_hazard_to_file`, does the rest (and the figure, when asked, is
+:func:`seisliq.plot.hazard.plot_hazard` of its dataset). The library is imported when the command
+runs, not when the parser is built, so that ``seisliq --help`` stays fast.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
-from ._args import nonempty, nonnegative, positive, positive_int, size_bytes
+from seisliq._io import check_output
+
+from ._args import (
+    nonempty,
+    nonnegative,
+    positive,
+    positive_int,
+    size_bytes,
+    warn_if_remote,
+)
+from .map import parse_bbox
 
 DEFAULT_NC = "seisliq_hazard.nc"
 DEFAULT_PNG = "seisliq_hazard.png"
@@ -108,12 +123,6 @@ def register(subparsers) -> None:
     p.set_defaults(handler=run)
 
 
-def _bbox(text: str):
-    from .map import _bbox as parse
-
-    return parse(text)
-
-
 def _gmm(text: str | None):
     """``--gmm NAME[:W],...``: hazardlib class names with optional weights (no TOML, no table
     files: a model that needs arguments is refused by name)."""
@@ -144,6 +153,14 @@ def _gmm(text: str | None):
         raise ValueError(f"--gmm must name one or more models, got {text!r}")
     if not sum(out.values()) > 0:
         raise ValueError(f"--gmm: the weights must not all be 0, got {text!r}")
+    # the library, imported when the command runs (seisliq --help stays fast)
+    from seisliq.groundmotion.gmm import load_gmm
+
+    for name in out:  # every named model built once here: errors name --gmm
+        try:
+            load_gmm(name)
+        except ValueError as exc:
+            raise ValueError(f"--gmm: {str(exc).removeprefix('gmm: ')}") from None
     return {"*": out}
 
 
@@ -200,8 +217,9 @@ def _disagg(text: str):
 
 def request_from_args(args):
     """The :class:`~seisliq.hazard.run.HazardRequest` of the command line's options."""
-    from seisliq.hazard.integrate import HazardSettings
+    # the library, imported when the command runs (seisliq --help stays fast)
     from seisliq.hazard.run import HazardRequest
+    from seisliq.hazard.settings import HazardSettings
 
     _contradictions(args)
     truncation = 3.0 if args.truncation_level is None else args.truncation_level
@@ -224,7 +242,7 @@ def request_from_args(args):
         width_of_mfd_bin=args.width_of_mfd_bin,
         area_source_discretization=args.area_source_discretization,
         sites=args.sites,
-        bbox=_bbox(args.bbox) if args.bbox is not None else None,
+        bbox=parse_bbox(args.bbox) if args.bbox is not None else None,
         res=args.res,
         soil=args.soil,
         water_table_depth=args.water_table_depth,
@@ -241,21 +259,30 @@ def request_from_args(args):
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from seisliq._io import check_output
-    from seisliq.hazard.output import write_hazard
-    from seisliq.hazard.run import run_hazard
+    """``seisliq hazard``: the request of the options, one library call, the figure."""
+    # the library, imported when the command runs (seisliq --help stays fast)
+    from seisliq.hazard.run import run_hazard_to_file
+    from seisliq.plot.hazard import plot_hazard, save_figure
 
     req = request_from_args(args)
-    if args.gmm is not None:  # every named model built once here: errors name --gmm
-        from seisliq.groundmotion.gmm import load_gmm
+    output, plot = _outputs(args, req)
+    client = _client(args.scheduler)
+    try:
+        result = run_hazard_to_file(req, output, client=client, progress=_progress, notice=warn)
+    finally:
+        if client is not None:
+            client.close()
+    print(f"wrote {output.resolve()}")
+    print(result.summary())
+    if plot:
+        save_figure(plot_hazard(result.to_dataset()), plot)
+        print(f"wrote {Path(plot).resolve()}")
+    return 0
 
-        for name in req.settings.gmm["*"]:
-            try:
-                load_gmm(name)
-            except ValueError as exc:
-                raise ValueError(f"--gmm: {str(exc).removeprefix('gmm: ')}") from None
+
+def _outputs(args, req) -> tuple[Path, str | None]:
+    """(the netCDF path, the PNG path or None), checked: the input files exist, the outputs
+    are writable and are not the inputs; the default run draws its figure."""
     inputs = [a for a in (req.source_model, req.sites) if a is not None]
     for q in inputs:
         if not Path(q).is_file():
@@ -267,85 +294,25 @@ def run(args) -> int:
         plot = DEFAULT_PNG
     if plot is not None:
         check_output(plot, "--plot", inputs=inputs)
+    return output, plot
 
-    def progress(done: int, total: int) -> None:
-        if total > 1:
-            print(f"tile {done}/{total}", flush=True)
 
-    client = None
-    if args.scheduler is not None:
-        from distributed import Client
+def _client(scheduler: str | None):
+    """A dask.distributed client of ``--scheduler`` (None without one)."""
+    if scheduler is None:
+        return None
+    # distributed: an optional heavy dependency, imported when --scheduler is given
+    from distributed import Client
 
-        _warn_if_remote(args.scheduler)
-        client = Client(args.scheduler)
-    try:
-        result = run_hazard(
-            req, checkpoint_for=output, client=client, progress=progress, notice=warn
-        )
-    finally:
-        if client is not None:
-            client.close()
-    write_hazard(result.to_dataset(), output)
-    from seisliq.hazard.output import Checkpoint
+    warn_if_remote(scheduler, "seisliq hazard")
+    return Client(scheduler)
 
-    Checkpoint(output, req.key()).clear()
-    print(f"wrote {output.resolve()}")
-    print(summary(result))
-    if plot:
-        from seisliq.plot.hazard import plot_hazard, save_figure
 
-        fig = plot_hazard(result.to_dataset())
-        save_figure(fig, plot)
-        print(f"wrote {Path(plot).resolve()}")
-    return 0
+def _progress(done: int, total: int) -> None:
+    if total > 1:
+        print(f"tile {done}/{total}", flush=True)
 
 
 def warn(text: str) -> None:
     """A warning of this command on stderr (one line)."""
-    import sys
-
     print(f"seisliq hazard: warning: {text}", file=sys.stderr)
-
-
-def _warn_if_remote(address: str) -> None:
-    """The scheduler warning of ``seisliq map`` (:func:`seisliq.cli.map.warn_if_remote`),
-    said by this command."""
-    from urllib.parse import urlparse
-
-    host = urlparse(address if "://" in address else f"tcp://{address}").hostname or ""
-    if host not in ("localhost", "127.0.0.1", "::1", "") and not host.startswith("127."):
-        warn(
-            f"--scheduler {address} is not on this machine: a dask scheduler and its workers "
-            "exchange pickled code and data; use only a cluster you trust (see docs/maps.md, "
-            "Security)"
-        )
-
-
-def summary(result) -> str:
-    """A few lines about the run (its numbers come from the result)."""
-    import numpy as np
-
-    ok = np.isfinite(result.rate)
-    st = result.stats
-    lines = [
-        f"{st['sites_computed']} sites, {st['ruptures']} ruptures, {st['pairs']} rupture-site "
-        f"pairs in {st['seconds']:.1f} s ({st['tiles']} tile(s), "
-        f"{st['tiles_from_checkpoint']} from a checkpoint), {st['realizations']} realizations",
-    ]
-    if ok.any() and not np.any(result.rate[ok] > 0):
-        lines.append(
-            "rate: 0 at every site (no rupture reaches the liquefaction threshold within the "
-            "integration distance)"
-        )
-    elif ok.any():
-        r = result.rate[ok]
-        T = result.settings.investigation_time
-        k = int(np.flatnonzero(ok)[np.argmax(r)])
-        share = result.far_field_share[k]
-        lines.append(
-            f"rate: median {np.median(r):.3g}/yr, largest {r.max():.3g}/yr (return period "
-            f"{1 / r.max():.3g} yr) at {result.sites.lon[k]:.2f}, {result.sites.lat[k]:.2f}; "
-            f"p in {T:g} yr there {result.p_t[k]:.3f}; far-field share (> "
-            f"{result.settings.far_field_km:g} km) {share:.3f}"
-        )
-    return "\n".join(lines)

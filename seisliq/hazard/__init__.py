@@ -8,14 +8,16 @@ by magnitude, distance and ε. See ``docs/hazard.md``.
 
 Example (the embedded default: central Honshu, clay, 0.2 degrees)::
 
-    from seisliq.hazard import HazardRequest, run_hazard
+    from seisliq.hazard import HazardRequest, run_hazard, run_hazard_to_file
     result = run_hazard(HazardRequest())
+    result = run_hazard_to_file(HazardRequest(), "hazard.nc")  # what seisliq hazard does
 """
 
 from __future__ import annotations
 
-from .integrate import HazardSettings, integrate
-from .run import HazardRequest, HazardResult, run_hazard
+from .integrate import integrate
+from .run import HazardRequest, HazardResult, run_hazard, run_hazard_to_file
+from .settings import HazardSettings
 from .sites import Sites
 from .sources import SourceModel, embedded_model, read_nrml
 
@@ -29,4 +31,5 @@ __all__ = [
     "integrate",
     "read_nrml",
     "run_hazard",
+    "run_hazard_to_file",
 ]

@@ -39,7 +39,14 @@ from .. import __version__
 from .._io import atomic_write
 from ..grids.cf import FLAG, PAPER_REFERENCE, base_dataset, write_netcdf
 
-__all__ = ["HAZARD_VARIABLE_ATTRS", "Checkpoint", "hazard_dataset", "write_hazard"]
+__all__ = [
+    "HAZARD_VARIABLE_ATTRS",
+    "RATE_DEFINITION",
+    "Checkpoint",
+    "hazard_dataset",
+    "run_summary",
+    "write_hazard",
+]
 
 HAZARD_VARIABLE_ATTRS = {
     "rate": {
@@ -210,6 +217,35 @@ def _add_disaggregation(ds: xr.Dataset, result) -> None:
             _edges_with_open_ends(edges),
             {"units": unit, "long_name": f"{name.replace('_', ' ')} (outer bins open)"},
         )
+
+
+def run_summary(result) -> str:
+    """A few lines about a run (what ``seisliq hazard`` prints; its numbers come from the
+    :class:`~seisliq.hazard.run.HazardResult`)."""
+    ok = np.isfinite(result.rate)
+    st = result.stats
+    lines = [
+        f"{st['sites_computed']} sites, {st['ruptures']} ruptures, {st['pairs']} rupture-site "
+        f"pairs in {st['seconds']:.1f} s ({st['tiles']} tile(s), "
+        f"{st['tiles_from_checkpoint']} from a checkpoint), {st['realizations']} realizations",
+    ]
+    if ok.any() and not np.any(result.rate[ok] > 0):
+        lines.append(
+            "rate: 0 at every site (no rupture reaches the liquefaction threshold within the "
+            "integration distance)"
+        )
+    elif ok.any():
+        r = result.rate[ok]
+        T = result.settings.investigation_time
+        k = int(np.flatnonzero(ok)[np.argmax(r)])
+        share = result.far_field_share[k]
+        lines.append(
+            f"rate: median {np.median(r):.3g}/yr, largest {r.max():.3g}/yr (return period "
+            f"{1 / r.max():.3g} yr) at {result.sites.lon[k]:.2f}, {result.sites.lat[k]:.2f}; "
+            f"p in {T:g} yr there {result.p_t[k]:.3f}; far-field share (> "
+            f"{result.settings.far_field_km:g} km) {share:.3f}"
+        )
+    return "\n".join(lines)
 
 
 def write_hazard(ds: xr.Dataset, path: str | os.PathLike) -> Path:

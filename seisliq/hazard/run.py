@@ -27,7 +27,7 @@ from ..grids.geo import Grid
 from ..groundmotion.paper import IMPLIED_RESIDUALS
 from .budget import BASE_BYTES, SITE_BYTES, Budget
 from .epistemic import DEFAULT_QUANTILES, realizations, statistics
-from .output import Checkpoint, hazard_dataset
+from .output import Checkpoint, hazard_dataset, run_summary, write_hazard
 from .settings import HazardSettings, check_magnitudes, gmm_branches
 from .sites import Sites
 from .sources import SourceModel, embedded_model, read_nrml
@@ -42,6 +42,7 @@ __all__ = [
     "build_model",
     "build_sites",
     "run_hazard",
+    "run_hazard_to_file",
 ]
 
 #: The default run's box (W, S, E, N) [degrees]: central Honshu around the 1964 Niigata
@@ -146,6 +147,10 @@ class HazardResult:
     def to_dataset(self):
         """The CF dataset of the run (:func:`seisliq.hazard.output.hazard_dataset`)."""
         return hazard_dataset(self)
+
+    def summary(self) -> str:
+        """A few lines about the run (:func:`seisliq.hazard.output.run_summary`)."""
+        return run_summary(self)
 
 
 def build_sites(req: HazardRequest) -> Sites:
@@ -291,6 +296,26 @@ def run_hazard(
         stats=stats,
         **products,
     )
+
+
+def run_hazard_to_file(
+    req: HazardRequest,
+    output: str | os.PathLike,
+    *,
+    client=None,
+    window: int = 4,
+    progress=None,
+    notice=None,
+) -> HazardResult:
+    """What ``seisliq hazard`` does: run the request (:func:`run_hazard`) with its finished
+    tiles checkpointed beside ``output`` (``<output>.partial/``: a killed run resumes), write
+    the netCDF atomically, then clear the checkpoint. The other arguments: :func:`run_hazard`.
+    """
+    result = run_hazard(req, checkpoint_for=output, client=client, window=window,
+                        progress=progress, notice=notice)  # fmt: skip
+    write_hazard(result.to_dataset(), output)
+    Checkpoint(output, req.key()).clear()
+    return result
 
 
 def _notice_if_long(model: SourceModel, notice) -> None:

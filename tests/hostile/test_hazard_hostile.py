@@ -312,10 +312,10 @@ def test_gmm_accepts_model_names_only(tmp_path, capsys, spec):
 
 
 def test_hazard_warnings_name_the_hazard_command(tmp_path, capsys, monkeypatch):
-    from seisliq.cli.hazard import _warn_if_remote
+    from seisliq.cli._args import warn_if_remote
     from seisliq.hazard import run
 
-    _warn_if_remote("tcp://192.0.2.1:8786")
+    warn_if_remote("tcp://192.0.2.1:8786", "seisliq hazard")
     assert capsys.readouterr().err.startswith("seisliq hazard: warning: --scheduler")
     # a run estimated past LONG_RUN_SECONDS says so first, under this command's name
     monkeypatch.setattr(run, "LONG_RUN_SECONDS", 0.0)
