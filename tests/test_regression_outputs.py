@@ -167,7 +167,10 @@ def test_records_table_of_the_shared_folder_matches(shared_data):
         io.StringIO(gen.records_table(shared_data)), dtype=str, keep_default_na=False
     )
     assert set(now.columns) - set(ref.columns) <= added, "columns added without a reason"
-    assert list(ref.columns) == [c for c in now.columns if c not in added], "columns differ"
+    # the committed reference predates the added columns; a strict one made today has them
+    assert [c for c in ref.columns if c not in added] == [
+        c for c in now.columns if c not in added
+    ], "columns differ"
     _frames_match(now[ref.columns], ref)
 
 
