@@ -162,3 +162,16 @@ def test_full_response_removal_agrees_with_the_sensitivity(shared_data):
     assert b["pgv_m_s"] == pytest.approx(a["pgv_m_s"], rel=0.01)
     assert b["dominant_frequency_hz"] == pytest.approx(a["dominant_frequency_hz"], rel=0.01)
     assert 0.85 * a["pga_m_s2"] < b["pga_m_s2"] < a["pga_m_s2"]
+
+
+def test_a_numbered_channel_is_vertical_by_its_stationxml_dip(shared_data):
+    # BK.VALB (2019-11-03, nc73300395): HN1 has dip -90° (the vertical), HN2 and HN3 are
+    # horizontal (azimuth 246°): by the channel numbers alone HN3 was taken as vertical and the
+    # PGA was 0.00072 m/s2, 33 % below the upstream processing's 0.00107 (gmprocess 2.8.0,
+    # docs/records.md "Station PGA against the upstream processing")
+    result = process_records(
+        [shared_data / "strong_motion_world" / "fdsn_nc73300395"], get_soil("clay")
+    )
+    (row,) = result.records[result.records.station == "VALB"].itertuples()
+    assert row.horizontal_channels == "HN2,HN3"
+    assert_allclose(row.pga_m_s2, 0.00107, rtol=0.05)

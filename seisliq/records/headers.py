@@ -110,6 +110,18 @@ def header_event(trace, path: str, notes: list[str] | None = None) -> Event | No
     return None
 
 
+def inventory_dip(inventory, trace) -> float | None:
+    """The dip [degrees, -90..90] the StationXML ``inventory`` gives for ``trace``'s channel,
+    or None (no inventory, channel absent, dip not stated)."""
+    if inventory is None:
+        return None
+    try:
+        dip = float(inventory.get_orientation(trace.id, trace.stats.starttime)["dip"])
+    except Exception:  # ObsPy raises a bare Exception when absent
+        return None
+    return dip if math.isfinite(dip) and -90.0 <= dip <= 90.0 else None
+
+
 def inventory_coords(inventory, trace) -> tuple[float, float] | None:
     """The station position the StationXML ``inventory`` gives for ``trace``, or None."""
     if inventory is None:

@@ -26,7 +26,13 @@ import numpy as np
 from ..events import Event
 from .event_check import EventCheck, assign_event
 from .formats import SAMPLING_RATE_RANGE_HZ, TRUNCATION_NOTE, check_sampling_rate, read_waveforms
-from .headers import POSITION_NOTE, header_coords, header_event, inventory_coords
+from .headers import (
+    POSITION_NOTE,
+    header_coords,
+    header_event,
+    inventory_coords,
+    inventory_dip,
+)
 from .memory import RecordMemoryError, check_samples, default_budget
 from .metadata import META_SUFFIXES, read_metadata
 from .metrics import Processing
@@ -47,8 +53,12 @@ __all__ = [
     "scan_paths",
 ]
 
-HORIZONTAL = frozenset({"E", "N", "1", "2", "EW", "NS"})
+HORIZONTAL = frozenset({"E", "N", "1", "2", "EW", "NS", "H1", "H2", "H3"})
 VERTICAL = frozenset({"Z", "3", "UD"})
+#: |dip| [degrees] from which a numbered channel (1, 2, 3) is vertical, and below which it is
+#: horizontal, when its StationXML states the dip (SEED numbers channels whose axes are not
+#: N/E/Z; the number alone does not say which is vertical: BK.VALB's HN1 has dip -90°)
+VERTICAL_DIP, HORIZONTAL_DIP = 60.0, 30.0
 #: Largest plausible peak ground acceleration [g]: the largest recorded is about 4.4 g
 #: (IWTH25, 2008 Iwate-Miyagi Nairiku; Aoi et al. 2008, Science 322, 727-730,
 #: doi:10.1126/science.1163113); 10 g leaves room for a larger one, not for a corrupt sample
@@ -309,14 +319,28 @@ def _read_traces(files, budget: int, problems: list[Problem]) -> list[_Raw]:
     return raw
 
 
-def _sensor_groups(raw: list[_Raw]) -> dict[tuple, list]:
+def _orientation(tr, inventory) -> tuple[str, str]:
+    """(orientation, sensor code) of a trace: from its channel code, and for a numbered
+    channel (1, 2, 3) from its StationXML dip where stated: "Z" when vertical, "H<n>" when
+    horizontal (the code's default, 1 and 2 horizontal and 3 vertical, otherwise)."""
+    orientation, sensor = _split_channel(tr.stats.channel)
+    if orientation in ("1", "2", "3"):
+        dip = inventory_dip(inventory, tr)
+        if dip is not None and abs(dip) >= VERTICAL_DIP:
+            return "Z", sensor
+        if dip is not None and abs(dip) <= HORIZONTAL_DIP and orientation == "3":
+            return "H3", sensor
+    return orientation, sensor
+
+
+def _sensor_groups(raw: list[_Raw], inventory=None) -> dict[tuple, list]:
     """Step 2: the traces by sensor -- network, station, location, sensor code and the
     agency's processing stage (uncorrected and corrected versions are two records) -- as
     (start, end, (trace, orientation, sensor)) triples for :func:`_cluster`."""
     groups = defaultdict(list)
     for item in raw:
         tr = item.trace
-        orientation, sensor = _split_channel(tr.stats.channel)
+        orientation, sensor = _orientation(tr, inventory)
         stage = tr.stats.get("seisliq", {}).get("processing", "")
         key = (tr.stats.network, tr.stats.station, tr.stats.location, sensor, stage)
         groups[key].append((tr.stats.starttime, tr.stats.endtime, (item, orientation, sensor)))
@@ -469,7 +493,7 @@ def read_folder(
     doubts_of: dict[str, int] = defaultdict(int)  # header notes of each file, all traces
     for item in raw:
         doubts_of[item.path] += len(item.trace.stats.get("seisliq", {}).get("notes", []))
-    groups = _sensor_groups(raw)
+    groups = _sensor_groups(raw, inventory)
     records: list[Record] = []
     for key in sorted(groups):
         for cluster in _cluster(groups[key]):
