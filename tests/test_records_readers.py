@@ -693,3 +693,14 @@ def test_renadic_recorders_cut_to_one_serial_stay_two_stations(world, tmp_path):
     records, problems = read_folder(sorted((tmp_path / "two").iterdir()))
     assert problems == []
     assert sorted(r.components[0].station for r in records) == ["4561", "4562"]
+
+
+def test_a_part_not_read_flags_the_record(world, tmp_path):
+    # the record made of the channels that were read is flagged in the report (not only noted)
+    text = _text(world, RENADIC_ALTO)
+    k = [m.start() for m in re.finditer("NO. OF POINTS =", text)][1]  # channel 2's count
+    (tmp_path / "part.v1").write_text(text[:k] + "NO. OF PINTS =" + text[k + 15 :])
+    result = process_records([tmp_path], get_soil("clay"))
+    flagged = result.report[result.report["status"] == "flagged"]
+    assert flagged["reason"].str.contains(f"{PART_NOTE}: channel 2 of 3").any()
+    assert PART_NOTE in result.records["flags"].iloc[0]

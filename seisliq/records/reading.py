@@ -38,7 +38,7 @@ from .metadata import META_SUFFIXES, read_metadata
 from .metrics import Processing
 from .paths import Problem, expand_paths, path_text, scan_paths
 from .readers import FormatError, NotATimeSeries
-from .readers._common import CUT_NOTE
+from .readers._common import CUT_NOTE, PART_NOTE
 from .units import STANDARD_GRAVITY, UnitError, UserUnits, gravity_scale, to_acceleration
 
 __all__ = [
@@ -161,8 +161,9 @@ def _implausible_peak(acc: np.ndarray) -> str:
 
 
 def _flags(comps: list[Component]) -> list[str]:
-    """Doubts about a record's data: a component read from a truncated file, or one whose span
-    falls well short of its partners' (a cut file, a lost end): its peak may be missed."""
+    """Doubts about a record's data: a component read from a truncated file or from a file
+    with a part not read (a multi-record file's bad channel), or one whose span falls well
+    short of its partners' (a cut file, a lost end): its peak may be missed."""
     flags = []
     spans = {c.channel: float(c.endtime - c.starttime) for c in comps}
     longest = max(spans.values())
@@ -170,7 +171,7 @@ def _flags(comps: list[Component]) -> list[str]:
         flags += [
             f"{c.channel}: {n}"
             for n in c.notes
-            if n.startswith((TRUNCATION_NOTE, CUT_NOTE, POSITION_NOTE))
+            if n.startswith((TRUNCATION_NOTE, CUT_NOTE, PART_NOTE, POSITION_NOTE))
         ]
         lo, hi = float(c.acceleration.min()), float(c.acceleration.max())
         if lo == hi:
