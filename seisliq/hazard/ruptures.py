@@ -8,6 +8,7 @@ hazardlib is imported inside the functions (an optional heavy dependency: import
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 
 import numpy as np
 
@@ -115,17 +116,40 @@ def split_sources(model: SourceModel):
         for src in srcs:
             src.id = sid
             src.offset = offset
+            kite = type(src).__name__ == "KiteFaultSource"
             try:
-                parts = list(split_source(src))
+                # hazardlib sizes a kite's ruptures dividing by a width that can be 0: the
+                # case refused below, without its RuntimeWarning
+                with np.errstate(divide="ignore", invalid="ignore") if kite else nullcontext():
+                    parts = list(split_source(src))
             except ValueError as exc:  # e.g. an area no point of its mesh falls in
                 raise ValueError(f"source {src.source_id!r} of {model.name}: {exc}") from None
+            except TypeError:
+                if not kite:
+                    raise
+                raise ValueError(_kite_unmeshed(src, model.name)) from None
             for s in parts:
                 s.id = sid
                 lst.append(s)
             sid += 1
-            offset += src.count_ruptures()
+            with np.errstate(divide="ignore", invalid="ignore") if kite else nullcontext():
+                offset += src.count_ruptures()
         out[trt] = lst
     return out
+
+
+def _kite_unmeshed(src, model_name: str) -> str:
+    """Why a kite fault source has no ruptures: hazardlib 3.26 sizes each rupture on the mesh
+    (``get_discrete_dimensions``) and, when a rupture would be one mesh cell long or wide with
+    an area more than 30 % off, gives no size, on which ``KiteFaultSource.count_ruptures``
+    fails (TypeError). A finer mesh gives ruptures of several cells."""
+    spacing = getattr(src, "rupture_mesh_spacing", float("nan"))
+    return (
+        f"source {src.source_id!r} of {model_name}: a kite fault source whose ruptures "
+        f"hazardlib cannot fit on its mesh of {spacing:g} km (a rupture of one mesh cell, its "
+        "area more than 30 % off: hazardlib's KiteFaultSource.count_ruptures fails): give a "
+        "finer --rupture-mesh-spacing"
+    )
 
 
 def total_rate(model: SourceModel) -> float:

@@ -35,6 +35,7 @@ from .._xml import check_xml
 from ..geo import epicentral_km
 from ..groundmotion.gmm import import_hazardlib
 from .budget import Budget, SpacingError, nrml_sizes
+from .plausible import EARTH_A_VALUE, MAGNITUDE_LIMITS, MAX_DEPTH_KM, check_plausible
 
 __all__ = [
     "EARTH_A_VALUE",
@@ -154,142 +155,9 @@ def _hazardlib_nrml():
     return nrml, SourceConverter
 
 
-#: Gutenberg-Richter a-value of the whole Earth: log10 of its annual number of M >= 0 events,
-#: with b = 1 from the 1660 M >= 5 events a year of ComCat 2013-2023 (18 275 in 11 yr, the
-#: catalogue of the embedded model): log10(1660) + 5 = 8.2. No source has more events of
-#: M >= m than the Earth, 10^(8.2 - m) a year.
-EARTH_A_VALUE = 8.2
-#: A source may claim at most this many times the Earth's rate of M >= its smallest
-#: magnitude (room for b-values up to ~1.5 extrapolated a few units down, and for
-#: catalogues richer than ComCat's); more is a unit or exponent error in the file.
-RATE_MARGIN = 100.0
-#: Magnitudes of a source's ruptures: 0 (hazardlib refuses less) to 10 (the largest known
-#: earthquake is Mw 9.5, Valdivia 1960; M 10 would need a rupture longer than any
-#: subduction zone).
-MAGNITUDE_LIMITS = (0.0, 10.0)
-#: Deepest hypocentre or seismogenic depth [km]: earthquakes stop at the base of the mantle
-#: transition zone (the deepest well located, Bonin 2015, at ~680 km).
-MAX_DEPTH_KM = 700.0
-
-
 def _invalid(path, exc):
     text = " ".join(str(exc).split()) or type(exc).__name__
     raise ValueError(f"source model {path}: not a valid NRML source model: {text}") from None
-
-
-def _source_rates(src, investigation_time: float) -> list[tuple[float, float]]:
-    """(magnitude, annual rate) of a source's ruptures (a non-parametric rupture: its
-    expected number of occurrences a year)."""
-    if hasattr(src, "get_annual_occurrence_rates"):
-        return [(float(m), float(r)) for m, r in src.get_annual_occurrence_rates()]
-    out = []
-    for rup in src.iter_ruptures():
-        r = getattr(rup, "occurrence_rate", math.nan)
-        if not math.isfinite(r):
-            p = np.asarray(getattr(rup, "probs_occur", []), dtype=float)
-            r = float(np.sum(np.arange(p.size) * p)) / investigation_time if p.size else r
-        out.append((float(rup.mag), float(r)))
-    return out
-
-
-def _source_points(src):
-    """(lon, lat, depth or None) arrays of a source's geometry, where it has them."""
-    pts = []
-    loc = getattr(src, "location", None)
-    if loc is not None and hasattr(loc, "longitude"):
-        pts.append(([loc.longitude], [loc.latitude], None))
-    mesh = getattr(src, "mesh", None)
-    if mesh is not None and hasattr(mesh, "lons"):
-        pts.append((np.ravel(mesh.lons), np.ravel(mesh.lats), None))
-    poly = getattr(src, "polygon", None) if type(src).__name__ == "AreaSource" else None
-    if poly is not None:
-        pts.append((poly.lons, poly.lats, None))
-    trace = getattr(src, "fault_trace", None)
-    if trace is not None:
-        pts.append(([p.longitude for p in trace], [p.latitude for p in trace], None))
-    for line in list(getattr(src, "edges", None) or []) + list(
-        getattr(src, "profiles", None) or []
-    ):
-        pl = list(line)
-        pts.append(([p.longitude for p in pl], [p.latitude for p in pl],
-                    [p.depth for p in pl]))  # fmt: skip
-    return pts
-
-
-def check_plausible(src, what: str, investigation_time: float = 1.0) -> None:
-    """ValueError naming ``what``, the source's id and the value when a hazardlib source has
-    an implausible rate, a-value, b-value, magnitude, depth or coordinate (bounds:
-    :data:`EARTH_A_VALUE`, :data:`RATE_MARGIN`, :data:`MAGNITUDE_LIMITS`,
-    :data:`MAX_DEPTH_KM`)."""
-    sid = src.source_id
-    head = f"{what}: source {sid!r}"
-    mfd = getattr(src, "mfd", None)
-    for name in ("a_val", "b_val"):
-        v = getattr(mfd, name, None)
-        if v is not None and not math.isfinite(float(v)):
-            raise ValueError(f"{head}: {name[0]}-value {v}: allowed a finite number")
-    b = getattr(mfd, "b_val", None)
-    if b is not None and not float(b) > 0:
-        raise ValueError(f"{head}: b-value {b}: allowed > 0")
-    try:
-        rates = _source_rates(src, investigation_time)
-    except (OverflowError, ValueError, ZeroDivisionError) as exc:
-        a = getattr(mfd, "a_val", None)
-        value = f"a-value {a}" if a is not None else "its magnitude-frequency distribution"
-        raise ValueError(
-            f"{head}: {value} gives rates beyond floating point ({type(exc).__name__}): "
-            "implausible "
-            f"(the whole Earth's a-value is about {EARTH_A_VALUE:g})"
-        ) from None
-    lo_m, hi_m = MAGNITUDE_LIMITS
-    for m, r in rates:
-        if not (math.isfinite(r) and r >= 0):
-            raise ValueError(
-                f"{head}: occurrence rate {r} at M {m:g}: allowed a finite rate >= 0 per year"
-            )
-        if r > 0 and not lo_m <= m <= hi_m:
-            raise ValueError(
-                f"{head}: magnitude {m:g} out of domain: allowed {lo_m:g}..{hi_m:g} (the "
-                "largest known earthquake is Mw 9.5)"
-            )
-    positive = [(m, r) for m, r in rates if r > 0]
-    if positive:
-        m_min = min(m for m, _ in positive)
-        total = sum(r for _, r in positive)
-        earth = 10.0 ** (EARTH_A_VALUE - m_min)
-        if total > RATE_MARGIN * earth:
-            a = getattr(mfd, "a_val", None)
-            value = f"a-value {a:g} gives" if a is not None else "its occurrence rates give"
-            raise ValueError(
-                f"{head}: {value} {total:.3g} events a year of M >= {m_min:g}, more "
-                f"than {RATE_MARGIN:g} times the whole Earth's {earth:.3g} (10^({EARTH_A_VALUE:g}"
-                f" - M)): implausible (a unit or exponent error?)"
-            )
-    depths = [
-        ("upper seismogenic depth", getattr(src, "upper_seismogenic_depth", None)),
-        ("lower seismogenic depth", getattr(src, "lower_seismogenic_depth", None)),
-    ]
-    hd = getattr(src, "hypocenter_distribution", None)
-    for _, d in getattr(hd, "data", None) or []:
-        depths.append(("hypocentral depth", d))
-    for lon, lat, dep in _source_points(src):
-        lon, lat = np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
-        bad = ~((lon >= -180) & (lon <= 180) & (lat >= -90) & (lat <= 90))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"{head}: coordinate ({lon[i]:g}, {lat[i]:g}) out of domain: allowed longitude "
-                "-180..180, latitude -90..90 degrees"
-            )
-        if dep is not None:
-            depths += [("geometry depth", float(np.max(dep))), ("geometry depth",
-                       float(np.min(dep)))]  # fmt: skip
-    for name, d in depths:
-        if d is not None and not 0.0 <= float(d) <= MAX_DEPTH_KM:
-            raise ValueError(
-                f"{head}: {name} {float(d):g} km out of domain: allowed 0..{MAX_DEPTH_KM:g} "
-                "km (no earthquake is deeper)"
-            )
 
 
 def _check_spacing(name: str, value: float | None, allow_none: bool = False) -> None:
@@ -334,6 +202,12 @@ def read_nrml(
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"source model {path}: no such file")
+    spacing = {
+        "rupture_mesh_spacing": rupture_mesh_spacing,
+        "complex_fault_mesh_spacing": complex_fault_mesh_spacing,
+        "width_of_mfd_bin": width_of_mfd_bin,
+        "area_source_discretization": area_source_discretization,
+    }
     _check_spacing("rupture_mesh_spacing", rupture_mesh_spacing)
     _check_spacing("complex_fault_mesh_spacing", complex_fault_mesh_spacing, allow_none=True)
     _check_spacing("width_of_mfd_bin", width_of_mfd_bin)
@@ -352,25 +226,39 @@ def read_nrml(
         [root] = nrml.read(str(path))
     except Exception as exc:  # hazardlib raises many types; each names node and line
         _invalid(path, exc)
-    # sized before hazardlib builds anything (kite and characteristic surfaces are meshed at
-    # conversion, area sources split and fault ruptures enumerated later)
-    try:
-        sizes = nrml_sizes(
-            root,
-            rupture_mesh_spacing=rupture_mesh_spacing,
-            complex_fault_mesh_spacing=complex_fault_mesh_spacing,
-            width_of_mfd_bin=width_of_mfd_bin,
-            area_source_discretization=area_source_discretization,
-        )
-    except SpacingError as exc:
-        raise ValueError(f"source model {path}: {exc}") from None
-    except (ValueError, TypeError, IndexError, KeyError) as exc:  # malformed geometry
-        _invalid(path, exc)
-    estimate = (budget or Budget()).check(sizes, f"source model {path}")
+    estimate = _estimate(root, path, spacing, budget)
     try:
         model = nrml.node_to_obj(root, str(path), conv)
     except Exception as exc:  # hazardlib raises many types; each names node and line
         _invalid(path, exc)
+    groups = _source_groups(model, path, investigation_time)
+    attrs = {
+        "source_model": str(path.name),
+        "rupture_mesh_spacing_km": rupture_mesh_spacing,
+        "width_of_mfd_bin": width_of_mfd_bin,
+        "area_source_discretization_km": area_source_discretization
+        if area_source_discretization is not None
+        else "none",
+    }
+    return SourceModel(path.name, groups, investigation_time, attrs, estimate)
+
+
+def _estimate(root, path: Path, spacing: dict, budget):
+    """The model's memory and time, estimated from the NRML nodes before hazardlib builds
+    anything (kite and characteristic surfaces are meshed at conversion, area sources split
+    and fault ruptures enumerated later); ValueError past the budget."""
+    try:
+        sizes = nrml_sizes(root, **spacing)
+    except SpacingError as exc:
+        raise ValueError(f"source model {path}: {exc}") from None
+    except (ValueError, TypeError, IndexError, KeyError) as exc:  # malformed geometry
+        _invalid(path, exc)
+    return (budget or Budget()).check(sizes, f"source model {path}")
+
+
+def _source_groups(model, path: Path, investigation_time: float) -> dict[str, list]:
+    """TRT -> sources of a converted model, each checked: its own id, a supported type,
+    independent sources and ruptures, plausible values (:func:`check_plausible`)."""
     groups: dict[str, list] = {}
     src_groups = getattr(model, "src_groups", None)
     if src_groups is None:
@@ -405,20 +293,7 @@ def read_nrml(
             groups.setdefault(src.tectonic_region_type, []).append(src)
     if not groups:
         raise ValueError(f"source model {path}: no sources")
-    return SourceModel(
-        path.name,
-        groups,
-        investigation_time,
-        {
-            "source_model": str(path.name),
-            "rupture_mesh_spacing_km": rupture_mesh_spacing,
-            "width_of_mfd_bin": width_of_mfd_bin,
-            "area_source_discretization_km": area_source_discretization
-            if area_source_discretization is not None
-            else "none",
-        },
-        estimate,
-    )
+    return groups
 
 
 # ----------------------------------------------------------------------- the embedded model

@@ -327,3 +327,34 @@ def test_hazard_warnings_name_the_hazard_command(tmp_path, capsys, monkeypatch):
     assert rc == 0, err
     assert err.startswith("seisliq hazard: warning: 1 ruptures on 1 sites: up to about"), err
     assert "seisliq map" not in err
+
+
+KITE = """<?xml version="1.0" encoding="utf-8"?>
+<nrml xmlns="http://openquake.org/xmlns/nrml/0.5" xmlns:gml="http://www.opengis.net/gml">
+  <sourceModel name="kite">
+    <sourceGroup name="g" tectonicRegion="Active Shallow Crust">
+      <kiteFaultSource id="k1" name="kite" tectonicRegion="Active Shallow Crust">
+        <simpleFaultGeometry>
+          <gml:LineString><gml:posList>1.0 -0.2 1.4 0.0 1.7 0.0</gml:posList></gml:LineString>
+          <dip>30.0</dip><upperSeismoDepth>5.0</upperSeismoDepth>
+          <lowerSeismoDepth>15.0</lowerSeismoDepth>
+        </simpleFaultGeometry>
+        <magScaleRel>WC1994</magScaleRel><ruptAspectRatio>2.0</ruptAspectRatio>
+        <truncGutenbergRichterMFD aValue="4.2" bValue="0.9" maxMag="7.0" minMag="6.0"/>
+        <rake>90.0</rake>
+      </kiteFaultSource>
+    </sourceGroup>
+  </sourceModel>
+</nrml>
+"""
+
+
+def test_kite_fault_hazardlib_cannot_mesh_is_one_line_naming_it(tmp_path, capsys):
+    # hazardlib 3.26's KiteFaultSource.count_ruptures raises TypeError when a rupture would be
+    # one mesh cell (10 km here); it was "internal error: TypeError"
+    err = _refused(tmp_path, capsys, KITE, ["--rupture-mesh-spacing", "10", "--gmm",
+                                            "BooreEtAl2014", "--disagg", "none"])  # fmt: skip
+    assert "source 'k1' of model.xml: a kite fault source" in err, err
+    assert "finer --rupture-mesh-spacing" in err
+    assert "internal error" not in err
+    assert len(err.strip().splitlines()) == 1, err
