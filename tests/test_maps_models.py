@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 from seisliq.cli import main
 from seisliq.constants import G
 from seisliq.events import Event
-from seisliq.grids.geo import bilinear
+from seisliq.grids.geo import Grid, bilinear
 from seisliq.liquefaction import BuoyancyModel, get_model, probability_given_shaking
 from seisliq.maps import MapRequest, build_map
 from seisliq.maps.sites import at_points
@@ -231,3 +231,38 @@ def test_at_points_equals_bilinear():
     want = np.array([bilinear(lon, lat, values, [x], [y])[0, 0] for x, y in pairs])
     assert_allclose(got, want, rtol=0, atol=1e-15)
     assert np.isnan(got).sum() == np.isnan(want).sum() > 0
+
+
+def test_grid_map_with_a_site_raster(shared_data, tmp_path, capsys):
+    # the Loma Prieta ShakeMap grid, Vs30 from the USGS raster, a CTI raster (made here: the
+    # shared data have none) with a gap: Zhu et al. 2015 per cell = probability_given_shaking
+    from seisliq.fields.rasters import field_on_grid
+
+    sm = shared_data / "shakemap/loma_prieta_19891018000415"
+    vs30 = shared_data / "groundfailure_loma_prieta/vs30_mps.tif"
+    lon, lat = np.linspace(-122.6, -121.2, 57), np.linspace(36.4, 37.3, 37)
+    cti = 5.0 + 3.0 * np.sin(7.0 * lon[None, :]) + np.cos(5.0 * lat[:, None])
+    cti[20:23, 10:14] = np.nan  # a gap inside the ShakeMap
+    path = tmp_path / "cti.nc"
+    xr.Dataset({"cti": (("lat", "lon"), cti)}, coords={"lat": lat, "lon": lon}).to_netcdf(path)
+    req = MapRequest(shaking="shakemap", shakemap=f"{sm}_grid.xml",
+                     uncertainty_xml=f"{sm}_uncertainty.xml", vs30=str(vs30),
+                     site_rasters={"cti": path},
+                     liquefaction_model="ZhuEtAl2015LiquefactionGeneral")  # fmt: skip
+    ds = build_map(req)[0]
+    assert "p_liquefaction" not in ds
+    p = ds["p_liquefaction_ZhuEtAl2015LiquefactionGeneral"].values
+    grid = Grid(ds["lon"].values, ds["lat"].values)
+    c, v = field_on_grid(path, grid), field_on_grid(vs30, grid)
+    pga = ds["gamma"].values
+    ok = np.isfinite(pga) & np.isfinite(c) & np.isfinite(v) & (ds["land"].values == 1)
+    assert 0 < int(np.isnan(c).sum())  # the gap lands on the grid: NaN there
+    assert np.all(np.isnan(p[~ok]))
+    direct = probability_given_shaking(
+        get_model("ZhuEtAl2015LiquefactionGeneral"), {"cti": c[ok], "vs30": v[ok]},
+        np.log(pga[ok]), ds["pga_sigma_ln"].values[ok], 6.9,
+    )  # fmt: skip
+    assert_allclose(p[ok], direct, rtol=0, atol=1e-12)
+    assert "cti: no value at" in ds.attrs["site_rasters_uncovered"]
+    assert main(["map", "--site-raster", f"cti={path}", "-o", str(tmp_path / "x.nc")]) == 2
+    assert "--site-raster: cti: no named model uses it" in capsys.readouterr().err

@@ -127,6 +127,13 @@ def _shaking_options(p: argparse.ArgumentParser) -> None:
         help="map on the points of a site CSV (OpenQuake site-model columns: lon, lat, vs30, "
         "gwd, cti, liq_susc_cat, ...) instead of a grid",
     )
+    models.add_argument(
+        "--site-raster",
+        action="append",
+        metavar="NAME=RASTER",
+        help="a grid map: a GeoTIFF/netCDF of a model's site column (cti, dw, dr, dc, precip); "
+        "repeat for several (Vs30 and the water table have --vs30, --water-table-depth)",
+    )
 
 
 def _grid_options(p: argparse.ArgumentParser) -> None:
@@ -313,6 +320,23 @@ def _variables(text: str | None) -> list[str] | None:
     return names
 
 
+def _site_rasters(items: list[str] | None) -> dict[str, str] | None:
+    """``--site-raster NAME=RASTER`` (repeated) as {name: path}; a malformed or repeated
+    name is refused."""
+    if not items:
+        return None
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        name, path = name.strip(), path.strip()
+        if not sep or not name or not path:
+            raise ValueError(f"--site-raster: give NAME=RASTER (e.g. cti=cti.tif), got {item!r}")
+        if name in out:
+            raise ValueError(f"--site-raster: {name} given twice")
+        out[name] = path
+    return out
+
+
 #: MapRequest fields -> the options that set them (messages name what the user typed).
 _OPTION_OF = {
     "gmm": "--gmm",
@@ -337,6 +361,7 @@ _OPTION_OF = {
     "liquefaction_model": "--liquefaction-model",
     "shaking_sigma": "--shaking-sigma",
     "sites": "--sites",
+    "site_rasters": "--site-raster",
     "soil_file": "--soil-file",
     "variables": "--variables",
     "water_table_depth": "--water-table-depth",
@@ -439,6 +464,7 @@ def _request(args, shaking: str):
         liquefaction_model=args.liquefaction_model,
         shaking_sigma=args.shaking_sigma,
         sites=args.sites,
+        site_rasters=_site_rasters(args.site_raster),
     )
 
 
@@ -486,6 +512,7 @@ def _checked_outputs(args, req, default_run: bool) -> tuple[Path, str | None]:
         )
         if a is not None
     ] + [a for a in (req.water_table_depth, req.vs30) if isinstance(a, str)]
+    inputs += [str(a) for a in (req.site_rasters or {}).values()]
     output = Path(args.output if args.output is not None else DEFAULT_NC)
     if args.output is not None or not default_run:
         output = check_output(

@@ -51,8 +51,10 @@ from ..liquefaction.shaking import MODES
 __all__ = [
     "GRID_COLUMNS",
     "MODEL_PREFIX",
+    "RASTER_COLUMNS",
     "SiteTableError",
     "check_grid_columns",
+    "check_site_rasters",
     "model_attrs",
     "model_probabilities",
     "read_sites",
@@ -65,6 +67,9 @@ __all__ = [
 MODEL_PREFIX = "p_liquefaction_"
 #: The site-model columns a map on a grid has (the Vs30 and the water-table depth).
 GRID_COLUMNS = ("vs30", "gwd")
+#: The numeric site columns a raster may give a grid map (``site_rasters``; Vs30 and the water
+#: table have their own options, and a category is not a raster).
+RASTER_COLUMNS = ("cti", "dw", "dr", "dc", "precip")
 #: Largest site CSV read [bytes] (a site model of a million sites is ~60 MB).
 MAX_SITES_BYTES = 512 * 1024**2
 
@@ -141,6 +146,37 @@ def check_grid_columns(models: Sequence[LiquefactionModel], columns: Sequence[st
                 f"grid has only {', '.join(columns)}: map it on sites (a site CSV with the "
                 "column)"
             )
+
+
+def check_site_rasters(
+    rasters: Mapping[str, str | os.PathLike] | None, models: Sequence[LiquefactionModel]
+) -> dict[str, str | os.PathLike]:
+    """``site_rasters`` (column name -> raster path) checked: names of
+    :data:`RASTER_COLUMNS`, each used by a named model, each file present."""
+    if not rasters:
+        return {}
+    used = {c for m in models if m.name != DEFAULT_MODEL for c in m.site_inputs}
+    out = {}
+    for name, path in rasters.items():
+        if name in ("vs30", "gwd"):
+            option = "vs30" if name == "vs30" else "water_table_depth"
+            raise LiquefactionInputError(
+                f"site_rasters: {name}: give the {name} raster as {option} (its own option)"
+            )
+        if name not in RASTER_COLUMNS:
+            raise LiquefactionInputError(
+                f"site_rasters: {name}: not a raster column; allowed {', '.join(RASTER_COLUMNS)}"
+                + (" (a category: give it in a site CSV)" if name == "liq_susc_cat" else "")
+            )
+        if name not in used:
+            raise LiquefactionInputError(
+                f"site_rasters: {name}: no named model uses it (the models: "
+                f"{', '.join(m.name for m in models)})"
+            )
+        if not os.path.isfile(path):
+            raise LiquefactionInputError(f"site_rasters: {name}: {path}: no such file")
+        out[name] = path
+    return out
 
 
 # ------------------------------------------------------------------------------ site CSV

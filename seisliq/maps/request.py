@@ -43,6 +43,7 @@ from .default import default_scenario, load_scenario
 from .models import (
     GRID_COLUMNS,
     check_grid_columns,
+    check_site_rasters,
     model_attrs,
     model_probabilities,
     resolve_models,
@@ -107,6 +108,8 @@ class MapRequest:
     shaking_sigma: str | None = None
     #: a site CSV (OpenQuake site-model columns) or DataFrame: a map on its points, not a grid
     sites: str | os.PathLike | pd.DataFrame | None = None
+    #: rasters of the models' other numeric site columns on a grid: {"cti": path, ...}
+    site_rasters: dict | None = None
     #: the old name of ``uncertainty_xml`` (deprecated, until seisliq 0.3)
     uncertainty: InitVar[str | os.PathLike | None] = None
 
@@ -144,6 +147,12 @@ class MapRequest:
         options that a site map does not use."""
         self.models = resolve_models(self.liquefaction_model)
         self.modes = shaking_modes(self.models, self.shaking_sigma)
+        if self.site_rasters and self.sites is not None:
+            raise ValueError(
+                "site_rasters: rasters of a map on a grid; the site CSV's columns give the "
+                "sites' inputs"
+            )
+        self.site_rasters = check_site_rasters(self.site_rasters, self.models)
         others = [m.name for m in self.models if m.name != "buoyancy"]
         if self.shaking == "paper" and (others or self.shaking_sigma is not None):
             raise ValueError(
@@ -413,8 +422,13 @@ def build_map(req: MapRequest, budget: int | None = None):
 
         return sites_map(req, budget)
     columns = ("gwd", "vs30") if req.shaking == "gmm" or req.vs30 is not None else ("gwd",)
-    check_grid_columns(req.models, [c for c in GRID_COLUMNS if c in columns])
+    columns = [c for c in GRID_COLUMNS if c in columns] + list(req.site_rasters)
+    check_grid_columns(req.models, columns)
     event, grid, soil, names, notes, sm, missing = _grid_and_soil(req, budget)
+    rasters = {
+        name: field_on_grid(path, grid, argument=f"site_rasters: {name}")
+        for name, path in req.site_rasters.items()
+    }
     chunks = req.chunks
     # variables the map allocates: the paper route's selection (+ p and land), else all 16
     n_vars = len(req.variables) + 3 if req.shaking == "paper" and req.variables is not None else 16
@@ -475,7 +489,7 @@ def build_map(req: MapRequest, budget: int | None = None):
         )
     ds = _flag_uncovered(ds, missing)
     if req.liquefaction_model is not None or req.shaking_sigma is not None:
-        ds = _with_models(ds, req, event, grid, soil, vs30, sm, budget)
+        ds = _with_models(ds, req, event, grid, soil, vs30, sm, budget, rasters)
     if req.variables is not None and req.shaking != "paper":
         ds = _select(ds, req.variables)
     if req.sinking_duration is not None:
@@ -497,10 +511,19 @@ BUOYANCY_VARIABLES = (
 )
 
 
-def _with_models(ds, req: MapRequest, event, grid: Grid, soil, vs30, sm, budget):
+def _with_models(ds, req: MapRequest, event, grid: Grid, soil, vs30, sm, budget, rasters):
     """The grid map with one probability variable per model of the request
     (:mod:`seisliq.maps.models`): ``p_liquefaction`` (buoyancy) keeps its values and gains
-    the model's attributes; the others are computed on the map's shaking."""
+    the model's attributes; the others are computed on the map's shaking, with the site
+    columns vs30, gwd and ``rasters`` (name -> values on the grid; NaN: not covered)."""
+    names = [m.name for m in req.models]
+    for m in req.models:
+        if m.name == "buoyancy":
+            ds["p_liquefaction"].attrs.update(model_attrs(m, req.modes[m.name]))
+    ds.attrs["liquefaction_models"] = ", ".join(names)
+    ds.attrs["shaking_sigma"] = ", ".join(f"{k}: {v}" for k, v in req.modes.items())
+    if names == ["buoyancy"]:
+        return ds
     from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
 
     n = grid.size
@@ -529,19 +552,18 @@ def _with_models(ds, req: MapRequest, event, grid: Grid, soil, vs30, sm, budget)
         return np.broadcast_to(np.asarray(v, dtype=float), grid.shape).ravel()
 
     table = {"gwd": cells(soil.water_table_depth), "vs30": cells(vs30)}
+    table.update({k: v.ravel() for k, v in rasters.items()})
     found = model_probabilities(req.models, req.modes, table, pga, sig, pgv, sig_v,
                                 event.magnitude, g, usable)  # fmt: skip
-    names = [m.name for m in req.models]
-    for m in req.models:
-        if m.name == "buoyancy":
-            ds["p_liquefaction"].attrs.update(model_attrs(m, req.modes[m.name]))
     for name, (p, attrs) in found.items():
         ds[name] = (("lat", "lon"), p.reshape(grid.shape), {**attrs, "grid_mapping": "crs"})
     if "buoyancy" not in names:
         ds = ds.drop_vars([v for v in BUOYANCY_VARIABLES if v in ds])
         ds.attrs["title"] = f"Probability of liquefaction, {', '.join(names)}: {event.name}"
-    ds.attrs["liquefaction_models"] = ", ".join(names)
-    ds.attrs["shaking_sigma"] = ", ".join(f"{k}: {v}" for k, v in req.modes.items())
+    gaps = [f"{k}: no value at {int(np.isnan(v).sum())} of {v.size} cells (the models that "
+            "need it are NaN there)" for k, v in rasters.items() if np.isnan(v).any()]  # fmt: skip
+    if gaps:
+        ds.attrs["site_rasters_uncovered"] = "; ".join(gaps)
     return ds
 
 
