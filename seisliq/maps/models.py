@@ -142,9 +142,10 @@ def check_grid_columns(models: Sequence[LiquefactionModel], columns: Sequence[st
             c = missing[0]
             more = f" (and {', '.join(x.name for x in missing[1:])})" if len(missing) > 1 else ""
             raise LiquefactionInputError(
-                f"{m.name} needs site column {c.name!r} ({c.description}){more}; a map on a "
-                f"grid has only {', '.join(columns)}: map it on sites (a site CSV with the "
-                "column)"
+                f"{m.name} needs site column {c.name!r} ({c.description}){more}; this grid "
+                f"map has {', '.join(columns)}: give it as a site raster"
+                f"{'' if c.name in RASTER_COLUMNS else ' (it cannot be one)'} or map on sites "
+                "(a site CSV with the column)"
             )
 
 
