@@ -179,6 +179,8 @@ def test_grid_and_site_option_errors(tmp_path, cali_csv, capsys):
         (["--shaking", "paper", "--liquefaction-model", "buoyancy,HazusLiquefaction"],
          "the paper route maps buoyancy"),
         (["--sites", str(cali_csv), "--geotiff", str(tmp_path)], "a GeoTIFF is a raster"),
+        (["--sites", str(cali_csv), "--water-table-depth", "2"],
+         "water_table_depth and the column gwd give the same input"),
     ]  # fmt: skip
     for extra, message in cases:
         assert main(["map", "--event", CALI_EVENT, *extra, "-o", str(out)]) == 2

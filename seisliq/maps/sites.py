@@ -141,15 +141,16 @@ def sites_map(req, budget: int):
     soil_cells = {k: np.asarray(getattr(soil, k), dtype=np.float64) for k in SOIL_FIELDS}
     overrides = {"gwd": "water_table_depth", "mu": "mu", "rho_g": "rho_g",
                  "layer_depth": "layer_depth", "porosity": "porosity"}  # fmt: skip
-    if buoy is not None:
-        from ..liquefaction import site_inputs
+    present = {c: table[c] for c in overrides if c in table.columns}
+    _refuse_both(req, present, "vs30" in table.columns)
+    if present:  # the soil columns of the CSV, checked as the buoyancy model checks them
+        from ..liquefaction import get_model, site_inputs
 
-        present = {c: table[c] for c in overrides if c in table.columns}
-        if present:  # the columns buoyancy reads, checked as its model checks them
-            bs = site_inputs(buoy, {"gwd": present.get("gwd", soil.water_table_depth), **present})
-            for col, field in overrides.items():
-                if col in present:
-                    soil_cells[field] = np.asarray(bs[col], dtype=np.float64)
+        full = {"gwd": present.get("gwd", soil.water_table_depth), **present}
+        bs = site_inputs(buoy if buoy is not None else get_model("buoyancy"), full)
+        for col, field in overrides.items():
+            if col in present:
+                soil_cells[field] = np.asarray(bs[col], dtype=np.float64)
     if np.ndim(soil.water_table_depth) or any(np.ndim(v) > 1 for v in soil_cells.values()):
         raise ValueError("soil: a map on sites takes a uniform soil (per-site values as columns)")
     if "vs30" in table.columns:  # the GMM's site term, checked as the models check it
@@ -230,3 +231,19 @@ def sites_map(req, budget: int):
     }
     ds.attrs = {k: v for k, v in ds.attrs.items() if v is not None}
     return ds, {}, [f"{n} sites of {ds.attrs['sites']}"]
+
+
+def _refuse_both(req, present: dict, has_vs30: bool) -> None:
+    """A site CSV column and the option that would set the same input: one line naming both
+    (one of them would be silently ignored)."""
+    options = {"gwd": ("water_table_depth", req.water_table_depth)}
+    options.update({k: (k, req.soil_overrides.get(k)) for k in ("mu", "rho_g", "layer_depth",
+                                                                 "porosity")})  # fmt: skip
+    both = [f"{opt} and the column {col}" for col, (opt, v) in options.items()
+            if col in present and v is not None]  # fmt: skip
+    if has_vs30 and req.vs30 is not None:
+        both.append("vs30 and the column vs30")
+    if both:
+        raise ValueError(
+            f"sites: {'; '.join(both)} give the same input: give it once (the column is per site)"
+        )
