@@ -13,6 +13,12 @@ Routes (``shaking``):
 ``"shakemap"``  a ShakeMap grid and its uncertainty grid: :func:`seisliq.maps.shakemap_map`
 ``"paper"``     the Γ the paper's eqs 5-7 imply: :func:`seisliq.maps.scenario_map`, with
                 ``p_liquefaction`` from the records' scatter about it
+
+Models (issue 24, :mod:`seisliq.maps.models`): ``liquefaction_model`` names buoyancy (the
+default, ``p_liquefaction``) and OpenQuake's models (``p_liquefaction_<Name>`` each) on the gmm
+and shakemap routes, ``shaking_sigma`` their shaking mode; ``sites`` (a site CSV) maps the
+points of a site model instead of a grid (:mod:`seisliq.maps.sites`), ``site_rasters`` gives a
+grid the models' other site columns.
 """
 
 from __future__ import annotations

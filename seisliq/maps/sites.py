@@ -128,44 +128,18 @@ def sites_map(req, budget: int):
     """(Dataset on the sites, {}, notes) of a request with ``sites`` (module docstring); every
     model's site inputs are checked before the shaking is computed."""
     from .request import _p_cut, _soil_uncertainty
+    from .scenario import check_map_event
 
     table = read_sites(req.sites)
     n = len(table)
     check_in_memory(n, budget, len(SITE_VARIABLES) + len(req.models))
     checked = check_sites(req.models, table)
     event, soil, sm = _event_and_soil(req, budget)
-    from .scenario import check_map_event
-
     check_map_event(event)
-    buoy = next((m for m in req.models if m.name == "buoyancy"), None)
-    soil_cells = {k: np.asarray(getattr(soil, k), dtype=np.float64) for k in SOIL_FIELDS}
-    overrides = {"gwd": "water_table_depth", "mu": "mu", "rho_g": "rho_g",
-                 "layer_depth": "layer_depth", "porosity": "porosity"}  # fmt: skip
-    present = {c: table[c] for c in overrides if c in table.columns}
-    _refuse_both(req, present, "vs30" in table.columns)
-    if present:  # the soil columns of the CSV, checked as the buoyancy model checks them
-        from ..liquefaction import get_model, site_inputs
-
-        full = {"gwd": present.get("gwd", soil.water_table_depth), **present}
-        bs = site_inputs(buoy if buoy is not None else get_model("buoyancy"), full)
-        for col, field in overrides.items():
-            if col in present:
-                soil_cells[field] = np.asarray(bs[col], dtype=np.float64)
-    if np.ndim(soil.water_table_depth) or any(np.ndim(v) > 1 for v in soil_cells.values()):
-        raise ValueError("soil: a map on sites takes a uniform soil (per-site values as columns)")
-    if "vs30" in table.columns:  # the GMM's site term, checked as the models check it
-        vs30 = next((np.asarray(s["vs30"]) for s in checked.values() if "vs30" in s.values), None)
-        if vs30 is None:
-            from ..liquefaction.base import _numeric
-            from ..liquefaction.openquake import VS30
-
-            vs30 = _numeric("sites", VS30, table["vs30"].to_numpy(), n)
-    else:
-        vs30 = np.full(n, float(req.vs30) if req.vs30 is not None else DEFAULT_VS30)
+    soil_dict = _site_soil(req, table, soil)
+    vs30 = _site_vs30(req, table, checked)
     lon, lat = table["lon"].to_numpy(), table["lat"].to_numpy()
     shaking, g, outside = _shaking_at(req, event, sm, lon, lat, vs30, budget)
-    soil_dict = {k: np.broadcast_to(v, (n,)) for k, v in soil_cells.items()}
-    soil_dict["rho_w"], soil_dict["threshold"] = soil.rho_w, soil.threshold
     chain = probability_chain(
         shaking,
         soil_dict,
@@ -191,6 +165,57 @@ def sites_map(req, budget: int):
         g,
         np.isfinite(shaking.pga_median),
     )
+    ds = _site_dataset(req, lon, lat, chain, found)
+    ds.attrs = _site_attrs(req, ds.sizes["site"], event, soil, shaking, g)
+    return ds, {}, [f"{n} sites of {ds.attrs['sites']}"]
+
+
+#: site CSV column -> the soil field it sets for buoyancy
+_SOIL_COLUMNS = {"gwd": "water_table_depth", "mu": "mu", "rho_g": "rho_g",
+                 "layer_depth": "layer_depth", "porosity": "porosity"}  # fmt: skip
+
+
+def _site_soil(req, table, soil: SoilFields) -> dict:
+    """Buoyancy's soil per site: the CSV's soil columns (checked as the buoyancy model checks
+    them), else the soil's uniform values; rho_w and the threshold."""
+    from ..liquefaction import get_model, site_inputs
+
+    n = len(table)
+    cells = {k: np.asarray(getattr(soil, k), dtype=np.float64) for k in SOIL_FIELDS}
+    if any(np.ndim(v) for v in cells.values()):
+        raise ValueError("soil: a map on sites takes a uniform soil (per-site values as columns)")
+    present = {c: table[c] for c in _SOIL_COLUMNS if c in table.columns}
+    _refuse_both(req, present, "vs30" in table.columns)
+    if present:
+        full = {"gwd": present.get("gwd", soil.water_table_depth), **present}
+        checked = site_inputs(get_model("buoyancy"), full)
+        for col, name in _SOIL_COLUMNS.items():
+            if col in present:
+                cells[name] = np.asarray(checked[col], dtype=np.float64)
+    out = {k: np.broadcast_to(v, (n,)) for k, v in cells.items()}
+    out["rho_w"], out["threshold"] = soil.rho_w, soil.threshold
+    return out
+
+
+def _site_vs30(req, table, checked: dict) -> NDArray[np.float64]:
+    """The GMM's site term: the CSV's vs30 (checked as the models check it), else the
+    request's number or the default."""
+    n = len(table)
+    if "vs30" not in table.columns:
+        return np.full(n, float(req.vs30) if req.vs30 is not None else DEFAULT_VS30)
+    vs30 = next((np.asarray(s["vs30"]) for s in checked.values() if "vs30" in s.values), None)
+    if vs30 is None:
+        from ..liquefaction.base import _numeric
+        from ..liquefaction.openquake import VS30
+
+        vs30 = _numeric("sites", VS30, table["vs30"].to_numpy(), n)
+    return vs30
+
+
+def _site_dataset(req, lon, lat, chain: dict, found: dict) -> xr.Dataset:
+    """The variables on the ``site`` dimension: the chain's (buoyancy's only where it is
+    named) and one per other model."""
+    buoy = next((m for m in req.models if m.name == "buoyancy"), None)
     names = [v for v in SITE_VARIABLES if buoy is not None or v not in _BUOYANCY_ONLY]
     data = {}
     for name in names:
@@ -203,20 +228,27 @@ def sites_map(req, budget: int):
         data[name] = ("site", np.asarray(chain[name]), attrs)
     for name, (p, attrs) in found.items():
         data[name] = ("site", p, attrs)
-    model_names = [m.name for m in req.models]
-    ds = xr.Dataset(
+    return xr.Dataset(
         data,
         coords={
-            "site": ("site", np.arange(n), {"long_name": "row of the site CSV (0 = the first)"}),
+            "site": ("site", np.arange(lon.size),
+                     {"long_name": "row of the site CSV (0 = the first)"}),
             "lon": ("site", lon, {"units": "degrees_east", "standard_name": "longitude"}),
             "lat": ("site", lat, {"units": "degrees_north", "standard_name": "latitude"}),
         },
-    )
-    ds.attrs = {
+    )  # fmt: skip
+
+
+def _site_attrs(req, n: int, event, soil: SoilFields, shaking, g: float) -> dict:
+    """The global attributes of a site map."""
+    from .request import _p_cut, _soil_uncertainty
+
+    models = ", ".join(m.name for m in req.models)
+    attrs = {
         "Conventions": "CF-1.8",
         "featureType": "point",
-        "title": f"Probability of liquefaction at {n} sites, {', '.join(model_names)}: "
-        f"Mw {event.magnitude:g} {event.name}".replace("  ", " "),
+        "title": f"Probability of liquefaction at {n} sites, {models}: "
+        f"Mw {event.magnitude:g} {event.name}".replace("  ", " ").strip(),
         "institution": "seisliq",
         **event.attrs(),
         **soil.attrs(),
@@ -225,12 +257,11 @@ def sites_map(req, budget: int):
         "sites": str(req.sites) if not hasattr(req.sites, "columns") else "a DataFrame",
         "land_mask": "none (the sites are given)",
         "p_cut": _p_cut(req),
-        "liquefaction_models": ", ".join(model_names),
+        "liquefaction_models": models,
         "shaking_sigma": ", ".join(f"{k}: {v}" for k, v in req.modes.items()),
         "gravity": g,
     }
-    ds.attrs = {k: v for k, v in ds.attrs.items() if v is not None}
-    return ds, {}, [f"{n} sites of {ds.attrs['sites']}"]
+    return {k: v for k, v in attrs.items() if v is not None}
 
 
 def _refuse_both(req, present: dict, has_vs30: bool) -> None:
