@@ -314,7 +314,7 @@ def test_every_file_gives_a_record_or_a_reason(world, batch):
     for path in files:
         assert str(path) in used or all(r.strip() for r in reasons.get(str(path), [""])), path
     # of the 90 files that are not metadata (event.json, StationXML, YAML, PROVENANCE),
-    # 83 feed records; the 7 others are reported with a reason:
+    # 86 feed records; the 4 others are reported with a reason:
     rep = batch.report.set_index(
         batch.report["path"].map(lambda p: Path(p).relative_to(world).as_posix())
     )
@@ -323,10 +323,6 @@ def test_every_file_gives_a_record_or_a_reason(world, batch):
         "dmg_nc71734741/CE89146.V3": "response and Fourier amplitude spectra",
         "cosmos_us1000hyfh/us1000hyfh_akbmrp_AKBMR--n.1000hyfh.BNZ.--.acc.V2c": "no horizontal",
         "fdsn_nc51194936/NN.SBT..SHZ__20080119T231135Z__20080119T232005Z.mseed": "no horizontal",
-        **{
-            f"fdsn_us70008dx7/SL.KOGS..HN{c}__20200322T052358Z__20200322T052533Z.mseed": "NM/S**2"
-            for c in "ENZ"
-        },
         "fdsn_ci38445975/test_config.yml": "format unknown",
         "knet_usb000syza/config.yml": "format unknown",
         "PROVENANCE.md": "format unknown",
@@ -337,8 +333,8 @@ def test_every_file_gives_a_record_or_a_reason(world, batch):
         p for p in files if p.name != "event.json" and p.suffix not in (".xml", ".yml", ".md")
     ]
     assert len(waveforms) == 90
-    assert len(used) == 83
-    assert len(batch.records) == 50
+    assert len(used) == 86
+    assert len(batch.records) == 51
 
 
 def test_every_new_format_gives_records(batch):
@@ -346,7 +342,7 @@ def test_every_new_format_gives_records(batch):
     # records per format (a record: one sensor of one station, one processing stage)
     assert fmt == {
         "BHRC": 6, "COSMOS": 3, "CWB": 5, "DMG": 9, "ESM": 2, "GEONET": 1, "KNET": 6,
-        "MSEED": 7, "RENADIC": 6, "UNAM": 1, "USC": 4,
+        "MSEED": 8, "RENADIC": 6, "UNAM": 1, "USC": 4,
     }  # fmt: skip
     corrected = batch.records[batch.records["processing"] == "corrected"]
     assert set(corrected["format"]) == {"COSMOS", "DMG", "ESM", "GEONET", "USC"}
@@ -376,7 +372,7 @@ def test_lag_window_is_the_stated_rule():
 def test_good_pairs_fit_within_the_corpus_lags(batch):
     # PROVENANCE: correct pairs are within -90 ... +120 s
     fits = batch.records[batch.records["event_check"] == "fits"]
-    assert len(fits) == 35
+    assert len(fits) == 36  # 35 before SL.KOGS's nm/s2 response was read
     assert fits["record_start_lag_s"].between(-90.0, 120.0).all()
     assert np.isfinite(fits["hypocentral_distance_km"]).all()
 
@@ -704,3 +700,21 @@ def test_a_part_not_read_flags_the_record(world, tmp_path):
     flagged = result.report[result.report["status"] == "flagged"]
     assert flagged["reason"].str.contains(f"{PART_NOTE}: channel 2 of 3").any()
     assert PART_NOTE in result.records["flags"].iloc[0]
+
+
+def test_a_response_in_nm_per_s2_is_an_acceleration(world):
+    # SL.KOGS (2020-03-22 Zagreb Mw 5.4, 65 km): its StationXML states counts per nm/s2
+    # (sensitivities 0.000427-0.000428); the PGA is the largest horizontal peak about the mean
+    # over the sensitivity, x 1e-9 (about 0.276 m/s2: 0.028 g at 65 km from a Mw 5.4)
+    folder = world / "fdsn_us70008dx7"
+    inventory = obspy.read_inventory(str(folder / "SL.KOGS.xml"))
+    peaks = []
+    for path in folder.glob("SL.KOGS..HN[EN]__*.mseed"):
+        tr = obspy.read(str(path))[0]
+        sens = inventory.get_response(tr.id, tr.stats.starttime).instrument_sensitivity.value
+        x = tr.data.astype(float)
+        peaks.append(np.abs(x - x.mean()).max() / sens * 1e-9)
+    result = process_records([folder], get_soil("clay"))
+    (row,) = result.records.itertuples()
+    assert "counts/(nm/s**2) x 1e-09" in row.units_source
+    assert_allclose(row.pga_m_s2, max(peaks), rtol=1e-2)  # the baseline: a demean here

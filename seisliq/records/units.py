@@ -61,6 +61,13 @@ SAC_IACC = 8
 SAC_NOT_ACCELERATION = frozenset({6, 7})
 #: StationXML input units of acceleration, velocity and displacement (upper case).
 ACC_UNITS = {"M/S**2", "M/S2", "M/S/S", "M/SEC**2", "M/S^2"}
+#: Acceleration units with an SI prefix on the metre, and the factor to m s-2 (SL.KOGS's
+#: StationXML states NM/S**2: counts per nm s-2)
+PREFIXED_ACC_UNITS = {
+    f"{prefix}{suffix}": factor
+    for prefix, factor in (("NM", 1e-9), ("UM", 1e-6), ("MM", 1e-3), ("CM", 1e-2))
+    for suffix in ("/S**2", "/S2", "/S/S", "/SEC**2", "/S^2")
+}
 VEL_UNITS = {"M/S", "M/SEC"}
 DISP_UNITS = {"M"}
 #: Water level [dB] of ``remove_response`` for velocity or displacement sensors.
@@ -168,6 +175,12 @@ def trace_from_response(trace, inventory, band: tuple[float, float], full: bool)
     found = response_units(inventory, trace.id, trace.stats.starttime)
     assert found is not None
     response, units = found
+    if units in PREFIXED_ACC_UNITS:  # the sensitivity, then the prefix (ObsPy's response
+        # removal takes the input unit as SI: its result would be off by the prefix)
+        value = response.instrument_sensitivity.value
+        factor = PREFIXED_ACC_UNITS[units]
+        trace.data = trace.data.astype(np.float64) / value * factor
+        return f"StationXML sensitivity {value:.6g} counts/({units.lower()}) x {factor:g}"
     if units in ACC_UNITS and not full:
         value = response.instrument_sensitivity.value
         trace.data = trace.data.astype(np.float64) / value
