@@ -191,7 +191,7 @@ def read_sites(path: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
     else:
         name = str(path)
         if not os.path.isfile(path):
-            raise SiteTableError(f"sites {name}: no such file")
+            raise SiteTableError(f"sites {name}: no such file (or not a file)")
         size = os.path.getsize(path)
         if size > MAX_SITES_BYTES:
             raise SiteTableError(
