@@ -142,7 +142,7 @@ def test_gardner_knopoff_removes_the_aftershock_only():
         lon=np.array([0.0, 0.05, 5.0, 0.0]),  # aftershock 5.6 km away; one 550 km away
         lat=np.zeros(4),
         depth_km=np.full(4, 10.0),
-        mag=np.array([7.0, 5.5, 5.4, 5.6]),  # the last one 400 days later: outside T(7)
+        magnitude=np.array([7.0, 5.5, 5.4, 5.6]),  # the last one 400 days later: outside T(7)
         source="synthetic",
         years=2.0,
     )
@@ -165,7 +165,7 @@ def test_smoothing_conserves_the_declustered_count():
         lon=rng.uniform(-10, 10, n),
         lat=rng.uniform(30, 40, n),
         depth_km=rng.choice([10.0, 80.0, 500.0], n),
-        mag=_synthetic(rng, n),
+        magnitude=_synthetic(rng, n),
         source="synthetic",
         years=10.0,
     )
@@ -260,3 +260,19 @@ def test_size_estimate_grows_as_the_mesh_shrinks_and_is_refused_past_the_budget(
     Budget(memory=4 << 30, sites=4).check(sizes, "m")
     with pytest.raises(ValueError, match=r"m: about 1\.\d+ GiB of memory for .* ruptures on 4 "):
         Budget(memory=1 << 30, sites=4).check(sizes, "m")
+
+
+def test_catalogue_mag_is_the_old_name_of_magnitude():
+    cat = Catalogue(
+        time_s=np.zeros(2),
+        lon=np.zeros(2),
+        lat=np.zeros(2),
+        depth_km=np.full(2, 10.0),
+        magnitude=np.array([5.0, 6.2]),
+        source="synthetic",
+        years=1.0,
+    )
+    with pytest.warns(DeprecationWarning, match=r"Catalogue\.mag is deprecated.*magnitude"):
+        old = cat.mag
+    assert old.tolist() == [5.0, 6.2]
+    assert cat.take(cat.magnitude > 5.5).magnitude.tolist() == [6.2]

@@ -6,7 +6,7 @@ Examples::
     seisliq hazard --bbox 137,36,141,40 --res 0.1 --soil sand --water-table-depth 2 -o hz.nc
     seisliq hazard --sites sites.csv --source-model source_model.xml --gmm BooreEtAl2014 \\
         --gmm-weights "BooreEtAl2014:0.5,ChiouYoungs2014:0.5" -o hz.nc --plot hz.png
-    seisliq hazard --route paper --sites sites.csv     # eq 8 with the records' scatter
+    seisliq hazard --shaking paper --sites sites.csv   # eq 8 with the records' scatter
 
 The options become a :class:`seisliq.hazard.run.HazardRequest`; one library call,
 :func:`seisliq.hazard.run.run_hazard_to_file`, does the rest (and the figure, when asked, is
@@ -24,6 +24,7 @@ from pathlib import Path
 from seisliq._io import check_output
 
 from ._args import (
+    Renamed,
     nonempty,
     nonnegative,
     positive,
@@ -49,14 +50,23 @@ def register(subparsers) -> None:
         f"./{DEFAULT_PNG}.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    src = p.add_argument_group("sources")
+    _source_options(p.add_argument_group("sources"))
+    _site_options(p.add_argument_group("sites (a CSV list, or a grid)"))
+    _hazard_options(p.add_argument_group("hazard"))
+    _output_options(p.add_argument_group("output and execution"))
+    p.set_defaults(handler=run)
+
+
+def _source_options(src) -> None:
     src.add_argument(
         "--source-model", type=nonempty, metavar="NRML", help="OpenQuake NRML source model"
     )
     src.add_argument("--rupture-mesh-spacing", type=positive, default=5.0, help="[km] (5)")
     src.add_argument("--width-of-mfd-bin", type=positive, default=0.1, help="magnitude bin (0.1)")
     src.add_argument("--area-source-discretization", type=positive, default=10.0, help="[km] (10)")
-    site = p.add_argument_group("sites (a CSV list, or a grid)")
+
+
+def _site_options(site) -> None:
     site.add_argument("--sites", type=nonempty, metavar="CSV", help="site list with soil")
     site.add_argument("--bbox", metavar="W,S,E,N", help="grid box [degrees]")
     site.add_argument("--res", type=positive, help="grid cell size [degrees] (0.2)")
@@ -69,13 +79,17 @@ def register(subparsers) -> None:
     site.add_argument("--layer-depth-sd", type=nonnegative, default=0.0, help="sd of H [m] (0)")
     site.add_argument("--vs30", type=positive, help="Vs30 of a grid [m/s] (255)")
     site.add_argument("--no-land-mask", action="store_true", help="compute cells at sea too")
-    hz = p.add_argument_group("hazard")
+
+
+def _hazard_options(hz) -> None:
     hz.add_argument(
+        "--shaking",
         "--route",
+        action=Renamed,
         choices=("gmm", "paper"),
         default="gmm",
-        help="shaking: a ground-motion model (default) or the paper's eq 8 with the records' "
-        "scatter",
+        help="the shaking route, as seisliq map's --shaking: a ground-motion model (default) "
+        "or the paper's eq 8 with the records' scatter (--route: its old name, deprecated)",
     )
     hz.add_argument(
         "--gmm",
@@ -108,7 +122,9 @@ def register(subparsers) -> None:
         default="max",
         help="disaggregation sites: max (largest rate, default), all, none, or indices 0,3,..",
     )
-    out = p.add_argument_group("output and execution")
+
+
+def _output_options(out) -> None:
     out.add_argument("-o", "--output", help=f"netCDF file (./{DEFAULT_NC})")
     out.add_argument("--plot", metavar="PNG", help="draw the return-period map (or curves)")
     out.add_argument("--no-plot", action="store_true", help="no PNG for the default run")
@@ -120,7 +136,6 @@ def register(subparsers) -> None:
         "and source models estimated past it are refused before they are built",
     )
     out.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
-    p.set_defaults(handler=run)
 
 
 def _gmm(text: str | None):
@@ -176,11 +191,13 @@ def _contradictions(args) -> None:
     pairs = []
     if args.no_truncation and given["--truncation-level"]:
         pairs.append(("--no-truncation", "--truncation-level", "untruncated or truncated"))
-    if args.route == "paper" and given["--gmm"]:
-        pairs.append(("--route paper", "--gmm", "the paper route uses no ground-motion model"))
+    if args.shaking == "paper" and given["--gmm"]:
+        pairs.append(("--shaking paper", "--gmm", "the paper route uses no ground-motion model"))
     for opt in ("--paper-bias", "--frequency-law"):
-        if args.route != "paper" and given[opt]:
-            pairs.append((opt, f"--route {args.route}", f"{opt} applies to --route paper only"))
+        if args.shaking != "paper" and given[opt]:
+            pairs.append(
+                (opt, f"--shaking {args.shaking}", f"{opt} applies to --shaking paper only")
+            )
     if args.mu_sigma_ln == 0 and given["--mu-branches"] and args.mu_branches > 1:
         pairs.append(("--mu-branches", "--mu-sigma-ln 0", "a certain mu has one branch"))
     if args.plot is not None and args.no_plot:
@@ -224,7 +241,7 @@ def request_from_args(args):
     _contradictions(args)
     truncation = 3.0 if args.truncation_level is None else args.truncation_level
     settings = HazardSettings(
-        route=args.route,
+        route=args.shaking,
         gmm=_gmm(args.gmm),
         truncation_level=None if args.no_truncation else truncation,
         maximum_distance_km=args.maximum_distance,

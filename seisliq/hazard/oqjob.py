@@ -30,7 +30,14 @@ from .settings import HazardSettings
 from .sites import Sites
 from .sources import SourceModel, read_nrml
 
-__all__ = ["JobInputs", "expected_curves", "from_job_ini", "qa_case_dir"]
+__all__ = [
+    "JobInputs",
+    "check_job_xml",
+    "expected_curves",
+    "from_job_ini",
+    "qa_case_dir",
+    "quiet_engine",
+]
 
 
 def qa_case_dir(case: str) -> Path:
@@ -54,7 +61,8 @@ class JobInputs:
 
 
 @contextlib.contextmanager
-def _quiet():
+def quiet_engine():
+    """Within it, the engine's log messages below ERROR are not shown."""
     level = logging.root.manager.disable
     logging.disable(logging.WARNING)
     try:
@@ -63,7 +71,7 @@ def _quiet():
         logging.disable(level)
 
 
-def _check_job_xml(job_ini: Path) -> None:
+def check_job_xml(job_ini: Path) -> None:
     """Every XML file a job names (logic trees, source models, site models) through
     :func:`seisliq._xml.check_xml` before the engine parses any of them."""
     cp = configparser.ConfigParser(interpolation=None)
@@ -95,8 +103,8 @@ def from_job_ini(job_ini: str | os.PathLike) -> JobInputs:
     from openquake.commonlib import readinput
 
     job_ini = Path(job_ini)
-    _check_job_xml(job_ini)
-    with _quiet():
+    check_job_xml(job_ini)
+    with quiet_engine():
         oq = readinput.get_oqparam(str(job_ini))
         gsim_lt = readinput.get_gsim_lt(oq)
     gmms = {}
@@ -125,7 +133,7 @@ def from_job_ini(job_ini: str | os.PathLike) -> JobInputs:
             groups.setdefault(trt, []).extend(srcs)
         name.append(f)
     model = SourceModel(" + ".join(name), groups, oq.investigation_time, {})
-    with _quiet():
+    with quiet_engine():
         sitecol = readinput.get_site_collection(oq)
     arr = sitecol.array
     n = len(sitecol)
@@ -188,3 +196,7 @@ def expected_curves(case_dir: str | os.PathLike, name: str | None = None):
     cols = [c for c in df.columns if c.startswith("poe-")]
     levels = np.array([float(c[4:]) for c in cols])
     return df["lon"].to_numpy(), df["lat"].to_numpy(), levels, df[cols].to_numpy(dtype=float)
+
+
+# their names before issue 23, for one release (seisliq.hazard.secondary)
+_quiet, _check_job_xml = quiet_engine, check_job_xml

@@ -42,6 +42,7 @@ import argparse
 import gzip
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,12 +93,22 @@ class Catalogue:
     lon: np.ndarray
     lat: np.ndarray
     depth_km: np.ndarray
-    mag: np.ndarray
+    magnitude: np.ndarray
     source: str
     years: float
 
     def __len__(self) -> int:
-        return int(self.mag.size)
+        return int(self.magnitude.size)
+
+    @property
+    def mag(self) -> np.ndarray:
+        """Deprecated (issue 23: one name per concept): :attr:`magnitude`."""
+        warnings.warn(
+            "Catalogue.mag is deprecated (removed in seisliq 0.3): use Catalogue.magnitude",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.magnitude
 
     def take(self, mask) -> Catalogue:
         return Catalogue(
@@ -105,7 +116,7 @@ class Catalogue:
             self.lon[mask],
             self.lat[mask],
             self.depth_km[mask],
-            self.mag[mask],
+            self.magnitude[mask],
             self.source,
             self.years,
         )
@@ -138,10 +149,11 @@ def read_comcat(path: str | os.PathLike, years: float | None = None) -> Catalogu
     )
 
 
-def _gk_windows(mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _gk_windows(magnitude: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gardner-Knopoff distance [km] and time [s] windows (module docstring)."""
-    dist = 10.0 ** (0.1238 * mag + 0.983)
-    days = np.where(mag >= 6.5, 10.0 ** (0.032 * mag + 2.7389), 10.0 ** (0.5409 * mag - 0.547))
+    m = magnitude
+    dist = 10.0 ** (0.1238 * m + 0.983)
+    days = np.where(m >= 6.5, 10.0 ** (0.032 * m + 2.7389), 10.0 ** (0.5409 * m - 0.547))
     return dist, days * 86400.0
 
 
@@ -149,15 +161,16 @@ def decluster_gardner_knopoff(cat: Catalogue) -> np.ndarray:
     """True for the mainshocks of ``cat`` (Gardner & Knopoff 1974, module docstring)."""
     order = np.argsort(cat.time_s, kind="stable")
     t = cat.time_s[order]
-    dist, window = _gk_windows(cat.mag[order])
+    mags = cat.magnitude[order]
+    dist, window = _gk_windows(mags)
     dependent = np.zeros(t.size, dtype=bool)
-    for i in np.argsort(-cat.mag[order], kind="stable"):
+    for i in np.argsort(-mags, kind="stable"):
         if dependent[i]:
             continue
         lo = np.searchsorted(t, t[i] - window[i], side="left")
         hi = np.searchsorted(t, t[i] + window[i], side="right")
         cand = np.arange(lo, hi)
-        cand = cand[(cand != i) & ~dependent[cand] & (cat.mag[order][cand] <= cat.mag[order][i])]
+        cand = cand[(cand != i) & ~dependent[cand] & (mags[cand] <= mags[i])]
         if cand.size == 0:
             continue
         d = np.asarray(
@@ -170,16 +183,16 @@ def decluster_gardner_knopoff(cat: Catalogue) -> np.ndarray:
     return keep
 
 
-def completeness_maxc(mag: np.ndarray, correction: float = 0.2) -> float:
+def completeness_maxc(magnitude: np.ndarray, correction: float = 0.2) -> float:
     """Maximum-curvature completeness: the modal magnitude bin plus ``correction``."""
-    bins = np.round(mag / MAGNITUDE_BIN).astype(int)
+    bins = np.round(magnitude / MAGNITUDE_BIN).astype(int)
     values, counts = np.unique(bins, return_counts=True)
     return round(float(values[np.argmax(counts)]) * MAGNITUDE_BIN + correction, 6)
 
 
-def b_value(mag: np.ndarray, mc: float) -> tuple[float, float]:
+def b_value(magnitude: np.ndarray, mc: float) -> tuple[float, float]:
     """Aki-Utsu maximum-likelihood b and its Shi & Bolt (1982) standard error."""
-    m = mag[mag >= mc - 1e-9]
+    m = magnitude[magnitude >= mc - 1e-9]
     if m.size < 50:
         raise ValueError(f"b-value: only {m.size} events at M >= {mc:g}; need 50 or more")
     mean = float(np.mean(m))
@@ -217,9 +230,9 @@ def build_gridded(
 ) -> CatalogueFit:
     """Decluster, fit b at the completeness magnitude, smooth per depth class (module doc)."""
     main = decluster_gardner_knopoff(cat)
-    mc = completeness_maxc(cat.mag[main])
-    b, b_se = b_value(cat.mag[main], mc)
-    used = main & (cat.mag >= mc - 1e-9)
+    mc = completeness_maxc(cat.magnitude[main])
+    b, b_se = b_value(cat.magnitude[main], mc)
+    used = main & (cat.magnitude >= mc - 1e-9)
     deep = used & (cat.depth_km > DEEP_MAX_KM)
     used &= ~deep
     cls = np.where(cat.depth_km <= SHALLOW_MAX_KM, 0, 1)

@@ -272,9 +272,10 @@ def test_numeric_options_refuse_non_numbers(tmp_path, capsys, option, value):
     [
         (["--no-truncation", "--truncation-level", "2"], "--no-truncation contradicts"),
         (["--no-truncation", "--truncation-level", "3"], "--no-truncation contradicts"),
-        (["--route", "paper", "--gmm", "BooreEtAl2014"], "--route paper contradicts --gmm"),
-        (["--paper-bias", "remove"], "--paper-bias contradicts --route gmm"),
-        (["--frequency-law", "records"], "--frequency-law contradicts --route gmm"),
+        (["--shaking", "paper", "--gmm", "BooreEtAl2014"], "--shaking paper contradicts --gmm"),
+        (["--route", "paper", "--gmm", "BooreEtAl2014"], "--shaking paper contradicts --gmm"),
+        (["--paper-bias", "remove"], "--paper-bias contradicts --shaking gmm"),
+        (["--frequency-law", "records"], "--frequency-law contradicts --shaking gmm"),
         (["--mu-sigma-ln", "0", "--mu-branches", "5"], "--mu-branches contradicts"),
         (["--plot", "x.png", "--no-plot"], "--plot contradicts --no-plot"),
         (["--bbox", "0,0,1,1"], "--sites contradicts --bbox"),
@@ -358,3 +359,16 @@ def test_kite_fault_hazardlib_cannot_mesh_is_one_line_naming_it(tmp_path, capsys
     assert "finer --rupture-mesh-spacing" in err
     assert "internal error" not in err
     assert len(err.strip().splitlines()) == 1, err
+
+
+def test_route_is_the_old_name_of_shaking(capsys):
+    # one name per concept: the shaking route is --shaking in seisliq map and seisliq hazard;
+    # --route still works for one release and says so
+    from seisliq.cli import build_parser
+
+    args = build_parser().parse_args(["hazard", "--route", "paper"])
+    assert args.shaking == "paper"
+    err = capsys.readouterr().err
+    assert "--route is deprecated (removed in seisliq 0.3); use --shaking" in err, err
+    assert build_parser().parse_args(["hazard"]).shaking == "gmm"
+    assert capsys.readouterr().err == ""
