@@ -292,6 +292,11 @@ EXCEPTIONS: dict[str, str] = {
         "seismic and bit for bit per selection (tests/test_maps_kernel.py, "
         "tests/test_maps_variables.py)"
     ),
+    "seisliq/cli/hazard.py": (
+        "the command imports the library (hazard, groundmotion.gmm, plot.hazard) when it runs, "
+        "not when the parser is built, so that seisliq --help stays fast (0.4 s; importing "
+        "seisliq.hazard takes 1.2 s: scipy, xarray, pandas): one import per step, each said so"
+    ),
 }
 
 _TITLES = {
