@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geo import EARTH_RADIUS_KM
 
-__all__ = ["Grid", "bilinear", "check_lon_range"]
+__all__ = ["Grid", "bilinear", "check_lon_range", "fractional_index"]
 
 #: Relative slack [-] allowed when a bbox span is compared with a whole number of cells.
 _SPAN_RTOL = 1e-9
@@ -139,7 +139,7 @@ class Grid:
         return (EARTH_RADIUS_KM**2 * dlon * band)[:, None]
 
 
-def _fractional_index(src: NDArray[np.float64], dst: NDArray[np.float64]) -> NDArray[np.float64]:
+def fractional_index(src: NDArray[np.float64], dst: NDArray[np.float64]) -> NDArray[np.float64]:
     """Position of each ``dst`` value in the evenly spaced increasing ``src`` (NaN outside)."""
     if src.size == 1:
         return np.where(dst == src[0], 0.0, np.nan)
@@ -174,8 +174,8 @@ def bilinear(
     v = np.asarray(values, dtype=np.float64)
     if v.shape != (sy.size, sx.size):
         raise ValueError(f"values must have shape (nlat, nlon) = {(sy.size, sx.size)}")
-    x = _fractional_index(sx, np.asarray(dst_lon, float))
-    y = _fractional_index(sy, np.asarray(dst_lat, float))
+    x = fractional_index(sx, np.asarray(dst_lon, float))
+    y = fractional_index(sy, np.asarray(dst_lat, float))
     okx, oky = np.isfinite(x), np.isfinite(y)
     x0 = np.where(okx, np.floor(x), 0).astype(np.intp)
     y0 = np.where(oky, np.floor(y), 0).astype(np.intp)

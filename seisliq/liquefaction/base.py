@@ -203,7 +203,9 @@ def _row(i: int) -> str:
     return f"row {i + 1} (1 = the first site)"
 
 
-def _numeric(model: str, col: Column, raw: object, n: int) -> NDArray[np.float64]:
+def numeric_column(model: str, col: Column, raw: object, n: int) -> NDArray[np.float64]:
+    """The site column ``raw`` of ``model`` as n floats in the column's domain; one
+    LiquefactionInputError naming the model, the column and the first bad row otherwise."""
     a = np.asarray(raw)
     if a.ndim == 0:
         a = np.full(n, a[()])
@@ -310,7 +312,7 @@ def site_inputs(
         raise LiquefactionInputError(f"{model.name}: the site table has no site")
     values: dict[str, NDArray] = {}
     for col in wanted:
-        conv = _category if col.categories else _numeric
+        conv = _category if col.categories else numeric_column
         values[col.name] = conv(model.name, col, data[col.name], n)
     return SiteInputs(model.name, n, values)
 

@@ -59,6 +59,7 @@ from .probabilistic import DEFAULT_P_CUT, DEFAULT_VS30, SoilUncertainty, gmm_map
 from .scenario import check_map_event, reach_km, scenario_map
 from .shakemap import shakemap_map
 from .sinking import add_sinking_after_duration
+from .sites import sites_map
 from .summary import auto_bbox
 
 __all__ = ["DEFAULT_RES", "MapRequest", "build_map", "hazard_map"]
@@ -67,6 +68,10 @@ __all__ = ["DEFAULT_RES", "MapRequest", "build_map", "hazard_map"]
 DEFAULT_RES = 0.02
 #: A map's automatic extent covers the cells whose p_liquefaction can reach this [-].
 P_REACH = 1e-3
+
+
+#: Tectonic setting of the gmm route when none is given.
+DEFAULT_TECTONIC = "active"
 
 
 @dataclass
@@ -147,6 +152,31 @@ class MapRequest:
         self._check_contradictions()
         self._check_sinking()
         self._check_models()
+
+    def soil_uncertainty(self) -> SoilUncertainty:
+        """The μ, L and H uncertainty of the request (defaults where not given)."""
+        return SoilUncertainty(
+            mu_sigma_ln=DEFAULT_MU_SIGMA_LN if self.mu_sigma_ln is None else self.mu_sigma_ln,
+            water_table_depth_sd=self.water_table_depth_sd,
+            layer_depth_sd=self.layer_depth_sd,
+            nodes=DEFAULT_NODES if self.nodes is None else self.nodes,
+        )
+
+    def p_cut_value(self) -> float:
+        """The p of the ``liquefiable`` flag (the default where not given)."""
+        return DEFAULT_P_CUT if self.p_cut is None else self.p_cut
+
+    def gmm_kwargs(self) -> dict:
+        """The gmm route's keywords of :func:`seisliq.groundmotion.gmm.gmm_shaking`."""
+        return {
+            "gmm": self.gmm,
+            "tectonic": DEFAULT_TECTONIC if self.tectonic is None else self.tectonic,
+            "rupture": self.rupture,
+            "strike": self.strike,
+            "dip": self.dip,
+            "rake": self.rake,
+            "length_km": self.length_km,
+        }
 
     def _check_models(self) -> None:
         """The models and their shaking mode, checked (one line); their routes and the sites'
@@ -274,49 +304,19 @@ class MapRequest:
             )
 
 
-def _soil_uncertainty(req: MapRequest) -> SoilUncertainty:
-    """The μ, L and H uncertainty of the request (defaults where not given)."""
-    return SoilUncertainty(
-        mu_sigma_ln=DEFAULT_MU_SIGMA_LN if req.mu_sigma_ln is None else req.mu_sigma_ln,
-        water_table_depth_sd=req.water_table_depth_sd,
-        layer_depth_sd=req.layer_depth_sd,
-        nodes=DEFAULT_NODES if req.nodes is None else req.nodes,
-    )
-
-
-#: Tectonic setting of the gmm route when none is given.
-DEFAULT_TECTONIC = "active"
-
-
-def _p_cut(req: MapRequest) -> float:
-    return DEFAULT_P_CUT if req.p_cut is None else req.p_cut
-
-
-def _gmm_kwargs(req: MapRequest) -> dict:
-    return {
-        "gmm": req.gmm,
-        "tectonic": DEFAULT_TECTONIC if req.tectonic is None else req.tectonic,
-        "rupture": req.rupture,
-        "strike": req.strike,
-        "dip": req.dip,
-        "rake": req.rake,
-        "length_km": req.length_km,
-    }
-
-
 def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -> float:
     """Largest epicentral distance [km] at which the route's p_liquefaction reaches P_REACH for
     the grid's most susceptible uniform soil, from a profile of sites east of the epicentre."""
     r = np.linspace(0.0, MAX_DISTANCE_KM, 151)
     lat = np.full(r.size, event.latitude)
     dlon = np.degrees(r / (EARTH_RADIUS_KM * max(np.cos(np.radians(event.latitude)), 0.05)))
-    shaking = gmm_shaking(event, event.longitude + dlon, lat, vs30, **_gmm_kwargs(req))
+    shaking = gmm_shaking(event, event.longitude + dlon, lat, vs30, **req.gmm_kwargs())
     mu = float(np.nanmin(soil.mu))
     # the most susceptible soil: the smallest Γ_L over the soil's values
     gl = np.nanmin(
         gamma_l_dry_layer(mu, soil.rho_g, soil.water_table_depth, soil.layer_depth, soil.rho_w)
     )
-    unc = _soil_uncertainty(req)
+    unc = req.soil_uncertainty()
     with np.errstate(divide="ignore", invalid="ignore"):
         x = np.log(shaking.pga_median / G)
     s = np.hypot(shaking.pga_sigma_ln, unc.mu_sigma_ln)
@@ -424,8 +424,6 @@ def build_map(req: MapRequest, budget: int | None = None):
     if budget is None:
         budget = req.memory if req.memory is not None else default_budget()
     if req.sites is not None:
-        from .sites import sites_map
-
         return sites_map(req, budget)
     columns = ("gwd", "vs30") if req.shaking == "gmm" or req.vs30 is not None else ("gwd",)
     columns = [c for c in GRID_COLUMNS if c in columns] + list(req.site_rasters)
@@ -461,12 +459,12 @@ def build_map(req: MapRequest, budget: int | None = None):
             grid,
             soil,
             vs30=vs30,
-            soil_uncertainty=_soil_uncertainty(req),
+            soil_uncertainty=req.soil_uncertainty(),
             land_mask=req.land_mask,
-            p_cut=_p_cut(req),
+            p_cut=req.p_cut_value(),
             chunks=chunks,
             shaking_sigma=buoyancy_sigma,
-            **_gmm_kwargs(req),
+            **req.gmm_kwargs(),
         )
     elif req.shaking == "shakemap":
         ds = shakemap_map(
@@ -474,9 +472,9 @@ def build_map(req: MapRequest, budget: int | None = None):
             soil,
             grid=grid,
             uncertainty_xml=req.uncertainty_xml,
-            soil_uncertainty=_soil_uncertainty(req),
+            soil_uncertainty=req.soil_uncertainty(),
             land_mask=req.land_mask,
-            p_cut=_p_cut(req),
+            p_cut=req.p_cut_value(),
             memory=budget,
             shaking_sigma=buoyancy_sigma,
         )
@@ -489,7 +487,7 @@ def build_map(req: MapRequest, budget: int | None = None):
             prune=req.prune,
             variables=req.variables,
             probability=True,
-            mu_sigma_ln=_soil_uncertainty(req).mu_sigma_ln,
+            mu_sigma_ln=req.soil_uncertainty().mu_sigma_ln,
             land_mask=req.land_mask,
             frequency_law=req.frequency_law,
         )

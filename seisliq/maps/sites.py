@@ -24,12 +24,17 @@ from ..fields.soil import DEFAULT_VS30, SOIL_FIELDS, SoilFields
 from ..geo import epicentral_km
 from ..grids.budget import check_in_memory
 from ..grids.cf import DOMAIN_FLAGS, VARIABLE_ATTRS
-from ..grids.geo import _fractional_index
+from ..grids.geo import fractional_index
 from ..groundmotion import ShakingField
 from ..groundmotion.gmm import gmm_shaking
+from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
+from ..liquefaction import get_model, site_inputs
+from ..liquefaction.base import numeric_column
+from ..liquefaction.openquake import VS30
 from .default import default_scenario, load_scenario
 from .models import check_sites, model_attrs, model_probabilities, read_sites
 from .probabilistic import probability_chain
+from .scenario import check_map_event
 
 __all__ = ["SITE_VARIABLES", "at_points", "sites_map"]
 
@@ -58,8 +63,8 @@ def at_points(
     NaN."""
     sx, sy = np.asarray(src_lon, float), np.asarray(src_lat, float)
     v = np.asarray(values, dtype=np.float64)
-    x = _fractional_index(sx, np.asarray(lon, float))
-    y = _fractional_index(sy, np.asarray(lat, float))
+    x = fractional_index(sx, np.asarray(lon, float))
+    y = fractional_index(sy, np.asarray(lat, float))
     ok = np.isfinite(x) & np.isfinite(y)
     x0 = np.minimum(np.where(ok, np.floor(x), 0).astype(np.intp), max(sx.size - 2, 0))
     y0 = np.minimum(np.where(ok, np.floor(y), 0).astype(np.intp), max(sy.size - 2, 0))
@@ -109,10 +114,7 @@ def _event_and_soil(req, budget):
 def _shaking_at(req, event, sm, lon, lat, vs30, budget):
     """(ShakingField at the sites, g of its PGA, the flag of sites it does not cover)."""
     if req.shaking == "gmm":
-        from .request import _gmm_kwargs
-
-        return gmm_shaking(event, lon, lat, vs30, **_gmm_kwargs(req)), G, "beyond_gmm_distance"
-    from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
+        return gmm_shaking(event, lon, lat, vs30, **req.gmm_kwargs()), G, "beyond_gmm_distance"
 
     nodes = shakemap_shaking(sm, req.uncertainty_xml, memory=budget)
     shape = (sm.lat.size, sm.lon.size)
@@ -127,8 +129,6 @@ def _shaking_at(req, event, sm, lon, lat, vs30, budget):
 def sites_map(req, budget: int):
     """(Dataset on the sites, {}, notes) of a request with ``sites`` (module docstring); every
     model's site inputs are checked before the shaking is computed."""
-    from .request import _p_cut, _soil_uncertainty
-    from .scenario import check_map_event
 
     table = read_sites(req.sites)
     n = len(table)
@@ -144,9 +144,9 @@ def sites_map(req, budget: int):
         shaking,
         soil_dict,
         np.ones(n, dtype=bool),
-        _soil_uncertainty(req),
+        req.soil_uncertainty(),
         g=g,
-        p_cut=_p_cut(req),
+        p_cut=req.p_cut_value(),
         outside_flag=outside,
         shaking_sigma=req.modes.get("buoyancy", "integrate"),
     )
@@ -178,7 +178,6 @@ _SOIL_COLUMNS = {"gwd": "water_table_depth", "mu": "mu", "rho_g": "rho_g",
 def _site_soil(req, table, soil: SoilFields) -> dict:
     """Buoyancy's soil per site: the CSV's soil columns (checked as the buoyancy model checks
     them), else the soil's uniform values; rho_w and the threshold."""
-    from ..liquefaction import get_model, site_inputs
 
     n = len(table)
     cells = {k: np.asarray(getattr(soil, k), dtype=np.float64) for k in SOIL_FIELDS}
@@ -205,10 +204,7 @@ def _site_vs30(req, table, checked: dict) -> NDArray[np.float64]:
         return np.full(n, float(req.vs30) if req.vs30 is not None else DEFAULT_VS30)
     vs30 = next((np.asarray(s["vs30"]) for s in checked.values() if "vs30" in s.values), None)
     if vs30 is None:
-        from ..liquefaction.base import _numeric
-        from ..liquefaction.openquake import VS30
-
-        vs30 = _numeric("sites", VS30, table["vs30"].to_numpy(), n)
+        vs30 = numeric_column("sites", VS30, table["vs30"].to_numpy(), n)
     return vs30
 
 
@@ -241,7 +237,6 @@ def _site_dataset(req, lon, lat, chain: dict, found: dict) -> xr.Dataset:
 
 def _site_attrs(req, n: int, event, soil: SoilFields, shaking, g: float) -> dict:
     """The global attributes of a site map."""
-    from .request import _p_cut, _soil_uncertainty
 
     models = ", ".join(m.name for m in req.models)
     attrs = {
@@ -253,10 +248,10 @@ def _site_attrs(req, n: int, event, soil: SoilFields, shaking, g: float) -> dict
         **event.attrs(),
         **soil.attrs(),
         **shaking.attrs,
-        **_soil_uncertainty(req).attrs(),
+        **req.soil_uncertainty().attrs(),
         "sites": str(req.sites) if not hasattr(req.sites, "columns") else "a DataFrame",
         "land_mask": "none (the sites are given)",
-        "p_cut": _p_cut(req),
+        "p_cut": req.p_cut_value(),
         "liquefaction_models": models,
         "shaking_sigma": ", ".join(f"{k}: {v}" for k, v in req.modes.items()),
         "gravity": g,
