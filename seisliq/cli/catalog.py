@@ -33,6 +33,7 @@ from seisliq.catalogs.runs import (
 )
 from seisliq.catalogs.validation import validation_table
 from seisliq.materials import get_soil
+from seisliq.theory.thresholds import THRESHOLDS
 
 from ._args import nonnegative, positive, positive_int
 
@@ -60,7 +61,7 @@ def register(subparsers) -> None:
     )
     c.add_argument(
         "--threshold",
-        choices=("paper", "effective_stress", "box"),
+        choices=THRESHOLDS,
         default="paper",
         help="Gamma_L: the paper's eq 1a/3a, effective_stress (mu sigma'_v/sigma_v), box (mu)",
     )
@@ -79,7 +80,7 @@ def register(subparsers) -> None:
     k.add_argument("--plot", type=Path, default=None, metavar="PNG", help="draw rates against μ")
     k.add_argument(
         "--threshold",
-        choices=("paper", "effective_stress", "box"),
+        choices=THRESHOLDS,
         default="paper",
         help="Gamma_L: the paper's eq 1a/3a, effective_stress (mu sigma'_v/sigma_v), box (mu)",
     )

@@ -27,6 +27,7 @@ import numpy as np
 
 from seisliq._io import check_output
 from seisliq.events import Event
+from seisliq.theory.thresholds import THRESHOLDS
 
 from ._args import (
     Renamed,
@@ -185,7 +186,7 @@ def _soil_options(p: argparse.ArgumentParser) -> None:
     )
     soil.add_argument(
         "--threshold",
-        choices=("paper", "effective_stress", "box"),
+        choices=THRESHOLDS,
         default="paper",
         help="Gamma_L: the paper's eq 3a (pore water at rest), effective_stress (mu sigma'_v/"
         "sigma_v: pore water dragged along), box (mu: a walled box)",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from seisliq.theory.thresholds import THRESHOLDS
+
 from ._args import Renamed, nonnegative, positive, size_bytes
 
 
@@ -63,7 +65,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--threshold",
-        choices=("paper", "effective_stress", "box"),
+        choices=THRESHOLDS,
         default="paper",
         help="Gamma_L of the verdict: the paper's eq 1a/3a, effective_stress (mu sigma'_v/"
         "sigma_v), box (mu)",
