@@ -23,7 +23,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..events import Event
-from .gmm import TECTONIC_DEFAULTS, _hazardlib, _site_collection, planar_rupture, site_arrays
+from .gmm import (
+    TECTONIC_DEFAULTS,
+    import_hazardlib,
+    planar_rupture,
+    site_arrays,
+    vs30_site_collection,
+)
 
 __all__ = ["DEFAULT_DURATION_MODEL", "DURATION_MAGNITUDE_RANGE", "gmm_duration"]
 
@@ -60,7 +66,7 @@ def gmm_duration(
     -------
     (median D5-95 [s], sigma_ln [-], attrs) with NaN beyond ``max_distance_km``.
     """
-    valid = _hazardlib()
+    valid = import_hazardlib()
     from openquake.hazardlib.contexts import ContextMaker
 
     if event.magnitude is None:
@@ -102,7 +108,7 @@ def gmm_duration(
     sig = np.full(lon.size, np.nan)
     ok = np.flatnonzero(np.isfinite(vs30))
     if ok.size:
-        sites = _site_collection(lon[ok], lat[ok], vs30[ok], gsim.REQUIRES_SITES_PARAMETERS)
+        sites = vs30_site_collection(lon[ok], lat[ok], vs30[ok], gsim.REQUIRES_SITES_PARAMETERS)
         ctxs = list(cmaker.genctxs([rup], sites, 0))
         if ctxs:
             mean, s, _, _ = cmaker.get_mean_stds(ctxs)[:, 0]

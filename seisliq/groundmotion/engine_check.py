@@ -66,7 +66,7 @@ def engine_session():
                     os.environ[k] = v
 
 
-def _run(job_ini: Path):
+def run_job(job_ini: Path):
     from openquake.calculators import base
     from openquake.commonlib import logs
 
@@ -146,7 +146,7 @@ def scenario_medians(
             f"[output]\nexport_dir = {tmp}\n"
         )
         t0 = time.perf_counter()
-        ds = _run(tmp / "job.ini")
+        ds = run_job(tmp / "job.ini")
         seconds = time.perf_counter() - t0
         sitecol = ds["sitecol"]
         gmf = ds.read_df("gmf_data")
@@ -173,7 +173,7 @@ def classical_curves(job_ini: str | os.PathLike) -> dict:
     poes (sites, levels))}``, the sites (lon, lat) and the run time [s]."""
     with engine_session():
         t0 = time.perf_counter()
-        ds = _run(Path(job_ini))
+        ds = run_job(Path(job_ini))
         seconds = time.perf_counter() - t0
         oq = ds["oqparam"]
         curves = ds["hcurves-stats"][:, 0]  # (sites, imts, levels): the mean statistic

@@ -48,17 +48,23 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
+import xarray as xr
 from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtr
 
+from ..groundmotion.gmm import import_hazardlib
+from ..groundmotion.vectorized import vectorized_gmm_helpers
 from ..liquefaction import (
     DEFAULT_SHAKING_NODES,
+    MODELS,
     MODES,
     LiquefactionInputError,
     LiquefactionModel,
@@ -69,13 +75,14 @@ from ..liquefaction import (
     site_inputs,
 )
 from ..liquefaction.shaking import Z_MAX
-from .integrate import HazardSettings
+from .contexts import point_source_contexts
+from .epistemic import realizations, statistics
+from .oqjob import check_job_xml, quiet_engine
+from .reach import integration_distances
+from .ruptures import context_maker, gsim, site_collection, split_sources, trt_magnitudes
+from .settings import MINMAG, HazardSettings, check_magnitudes, resolve_gmms
 from .sites import Sites
-from .sources import SourceModel
-
-if TYPE_CHECKING:
-    import pandas as pd
-    import xarray as xr
+from .sources import SourceModel, read_nrml
 
 __all__ = [
     "DEFAULT_P_LEVELS",
@@ -145,26 +152,6 @@ def shaking_blocks(
     is the buoyancy threshold's). ``pgv=True`` adds PGV (every GMM must define it).
     ``stats`` (a dict) gets the counts and seconds of contexts and GMMs added.
     """
-    from ..groundmotion.vectorized import vectorized_gmm_helpers
-    from .contexts import point_source_contexts
-
-    try:  # the steps of the integral, public since issue 23 split integrate.py
-        from .reach import integration_distances
-        from .ruptures import context_maker, gsim, site_collection, split_sources, trt_magnitudes
-        from .settings import MINMAG, check_magnitudes, resolve_gmms
-    except ImportError:  # pragma: no cover - before that split: the same functions
-        from .integrate import _MINMAG as MINMAG
-        from .integrate import _context_maker as context_maker
-        from .integrate import _gsim as gsim
-        from .integrate import _sitecol as site_collection
-        from .integrate import _trt_magnitudes as trt_magnitudes
-        from .integrate import (
-            check_magnitudes,
-            integration_distances,
-            resolve_gmms,
-            split_sources,
-        )
-
     if settings.route != "gmm":
         raise ValueError("secondary hazard: route must be 'gmm' (a ground-motion model's PGA)")
     if settings.pga_levels_g is not None:
@@ -289,8 +276,6 @@ def _with_minimum(model: LiquefactionModel, minimum_g: float | None) -> Liquefac
 
 # ------------------------------------------------------------------ exceedance of P(liq)
 def _phi(z):
-    from scipy.special import ndtr
-
     return ndtr(z)
 
 
@@ -479,11 +464,6 @@ def secondary_hazard(
     computation: an unknown or unavailable model, a missing or bad site column (naming the model
     and the column), a site table of another length, bad levels or options.
     """
-    import xarray as xr
-
-    from .epistemic import realizations, statistics
-    from .integrate import resolve_gmms
-
     t0 = time.perf_counter()
     settings = settings or HazardSettings()
     mods = _models(models)
@@ -674,22 +654,13 @@ def from_engine_job(job_ini: str | os.PathLike) -> EngineJob:
     (the models' columns, in the engine's site order), GMM logic tree with its weights,
     truncation level, integration distance, minimum magnitude and PGA minimum intensity, and
     the liquefaction models among its secondary perils."""
-    import re
-
-    import pandas as pd
-
-    from .oqjob import _check_job_xml, _quiet
-    from .sources import read_nrml
-
     os.environ.setdefault("OQ_DISTRIBUTE", "no")
-    from ..groundmotion.gmm import _hazardlib
-
-    _hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
-    from openquake.commonlib import readinput
+    import_hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
+    from openquake.commonlib import readinput  # the engine: imported only to read a job
 
     job_ini = Path(job_ini)
-    _check_job_xml(job_ini)
-    with _quiet():
+    check_job_xml(job_ini)
+    with quiet_engine():
         oq = readinput.get_oqparam(str(job_ini))
         gsim_lt = readinput.get_gsim_lt(oq)
     dt = oq.discard_trts or ""
@@ -725,7 +696,7 @@ def from_engine_job(job_ini: str | os.PathLike) -> EngineJob:
                 groups.setdefault(trt, []).extend(srcs)
     model = SourceModel(" + ".join(branches[0].split()), groups, oq.investigation_time, {})
     gmms = {trt: w for trt, w in gmms.items() if trt in groups}
-    with _quiet():
+    with quiet_engine():
         sitecol = readinput.get_site_collection(oq)
     arr = sitecol.array
     table = pd.concat([pd.read_csv(p) for p in oq.inputs["site_model"]], ignore_index=True)
@@ -781,6 +752,4 @@ def from_engine_job(job_ini: str | os.PathLike) -> EngineJob:
 
 
 def _liquefaction_names() -> tuple[str, ...]:
-    from ..liquefaction import MODELS
-
     return tuple(MODELS)

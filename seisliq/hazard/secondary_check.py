@@ -19,13 +19,18 @@ needs N ≥ 400). The rate of liquefaction λ̂ = Σ_events LiqProb / E has the 
 from __future__ import annotations
 
 import configparser
+import logging
 import os
 import shutil
+import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from ..groundmotion.engine_check import engine_session, run_job
+from ..groundmotion.gmm import import_hazardlib
 
 __all__ = ["cali_job", "engine_event_based", "event_rates"]
 
@@ -139,13 +144,7 @@ def engine_event_based(
     L))} of the engine's own ``hcurves-stats`` mean, when it built them) and ``seconds`` (the
     calculation alone).
     """
-    import logging
-    import tempfile
-
-    from ..groundmotion.engine_check import _run, engine_session
-    from ..groundmotion.gmm import _hazardlib
-
-    _hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
+    import_hazardlib()  # hazardlib's models imported once, their import-time file leaks absorbed
 
     with tempfile.TemporaryDirectory(prefix="seisliq-eb-") as tmp:
         job = write_job(
@@ -156,7 +155,7 @@ def engine_event_based(
             logging.disable(logging.WARNING)
             try:
                 t0 = time.perf_counter()
-                ds = _run(job)
+                ds = run_job(job)
                 seconds = time.perf_counter() - t0
             finally:
                 logging.disable(level)

@@ -90,7 +90,7 @@ def decorate_map(ax, ds, lat0: float) -> None:
         )
 
 
-def _panel(fig, ax, ds, variable, cmap, vmin=None, vmax=None, norm=None) -> None:
+def map_panel(fig, ax, ds, variable, cmap, vmin=None, vmax=None, norm=None) -> None:
     da = ds[variable]
     ax.set_facecolor("0.85")  # cells not evaluated (NaN: beyond reach, no data) show grey
     lat = ds["lat"].values
@@ -138,7 +138,7 @@ def plot_map(ds: xr.Dataset, variable: str | None = None, *, cmap: str = "RdBu_r
                 1.0, vmin=min(float(finite.min()), 0.99), vmax=max(float(finite.max()), 1.01)
             )
         }
-    _panel(fig, ax, ds, variable, cmap, **kwargs)
+    map_panel(fig, ax, ds, variable, cmap, **kwargs)
     ax.set_title(ds.attrs.get("title", ""), fontsize=10)
     ax.legend(loc="lower left", fontsize=8)
     return fig
@@ -170,7 +170,7 @@ def plot_comparison(
         norm = TwoSlopeNorm(
             1.0, vmin=min(float(finite.min()), 0.99), vmax=max(float(finite.max()), 1.01)
         )
-    _panel(fig, ax1, ds, variable, "RdBu_r", norm=norm)
+    map_panel(fig, ax1, ds, variable, "RdBu_r", norm=norm)
     ax1.set_title(ds.attrs.get("title", ""), fontsize=9)
     ax1.legend(loc="lower left", fontsize=7)
     mesh = ax2.pcolormesh(lon, lat, values, shading="nearest", cmap=cmap_other)
@@ -194,7 +194,7 @@ def plot_routes(maps: dict, variable: str = "p_liquefaction") -> Figure:
     fig = map_figure(len(maps), width=5.2)
     axes = np.atleast_1d(fig.subplots(1, len(maps), sharex=True, sharey=True))
     for ax, (title, ds) in zip(axes, maps.items(), strict=True):
-        _panel(fig, ax, ds, variable, "viridis", vmin=0.0, vmax=1.0)
+        map_panel(fig, ax, ds, variable, "viridis", vmin=0.0, vmax=1.0)
         ax.set_title(title, fontsize=9)
     axes[0].legend(loc="lower left", fontsize=7)
     return fig

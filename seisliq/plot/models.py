@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .maps import _panel, map_figure
+from .maps import map_figure, map_panel
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -71,7 +71,7 @@ def plot_models(ds: xr.Dataset) -> Figure:
     fig = map_figure(len(names), width=5.0)
     axes = np.atleast_1d(fig.subplots(1, len(names), sharex=True, sharey=True))
     for ax, name in zip(axes, names, strict=True):
-        _panel(fig, ax, ds, name, "viridis", vmin=0.0, vmax=1.0)
+        map_panel(fig, ax, ds, name, "viridis", vmin=0.0, vmax=1.0)
         ax.set_title(_model(ds, name), fontsize=9)
     axes[0].legend(loc="lower left", fontsize=7)
     return fig
