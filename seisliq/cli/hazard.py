@@ -118,6 +118,20 @@ def _hazard_options(hz) -> None:
         help="Gamma_L: the paper's eq 3a, effective_stress (mu sigma'_v/sigma_v), box (mu)",
     )
     hz.add_argument(
+        "--liquefaction-model",
+        default="buoyancy",
+        metavar="NAME[,NAME...]",
+        help="liquefaction models side by side: buoyancy (default, the product with tiles, "
+        "checkpoints and disaggregation) and OpenQuake's (HazusLiquefaction, "
+        "ZhuEtAl2015LiquefactionGeneral, ...: docs/models.md), from the site CSV's columns",
+    )
+    hz.add_argument(
+        "--shaking-sigma",
+        choices=("integrate", "median"),
+        help="with --liquefaction-model: integrate P(liq | PGA) over the GMM's sigma, or take "
+        "the median PGA (default: each model's own, median for the geospatial models)",
+    )
+    hz.add_argument(
         "--disagg",
         default="max",
         help="disaggregation sites: max (largest rate, default), all, none, or indices 0,3,..",
@@ -200,6 +214,17 @@ def _contradictions(args) -> None:
             )
     if args.mu_sigma_ln == 0 and given["--mu-branches"] and args.mu_branches > 1:
         pairs.append(("--mu-branches", "--mu-sigma-ln 0", "a certain mu has one branch"))
+    # the library, imported when the command runs (seisliq --help stays fast)
+    from seisliq.hazard.models_run import uses_models
+
+    models = uses_models(args.liquefaction_model)
+    if args.shaking_sigma is not None and not models:
+        pairs.append(("--shaking-sigma", "--liquefaction-model buoyancy",
+                      "the buoyancy product integrates the GMM's sigma"))  # fmt: skip
+    if models:
+        for opt, value in (("--scheduler", args.scheduler), ("--plot", args.plot)):
+            if value is not None:
+                pairs.append((opt, "--liquefaction-model", f"{opt} is the buoyancy product's"))
     if args.plot is not None and args.no_plot:
         pairs.append(("--plot", "--no-plot", "draw or do not draw"))
     if args.sites is not None:
@@ -278,11 +303,20 @@ def request_from_args(args):
 def run(args) -> int:
     """``seisliq hazard``: the request of the options, one library call, the figure."""
     # the library, imported when the command runs (seisliq --help stays fast)
+    from seisliq.hazard.models_run import run_models_to_file, uses_models
     from seisliq.hazard.run import run_hazard_to_file
     from seisliq.plot.hazard import plot_hazard, save_figure
 
     req = request_from_args(args)
     output, plot = _outputs(args, req)
+    if uses_models(args.liquefaction_model):
+        ds = run_models_to_file(req, output, args.liquefaction_model, args.shaking_sigma)
+        print(f"wrote {output.resolve()}")
+        for name in ds["model"].values:
+            rate = ds["rate"].sel(model=name)
+            print(f"{name}: annual rate of liquefaction {float(rate.min()):.3g} to "
+                  f"{float(rate.max()):.3g} per year over {rate.size} site(s)")  # fmt: skip
+        return 0
     client = _client(args.scheduler)
     try:
         result = run_hazard_to_file(req, output, client=client, progress=_progress, notice=warn)
