@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from seisliq._io import check_output
+from seisliq.theory.thresholds import THRESHOLDS
 
 from ._args import (
     Renamed,
@@ -113,7 +114,7 @@ def _hazard_options(hz) -> None:
     )
     hz.add_argument(
         "--threshold",
-        choices=("paper", "effective_stress", "box"),
+        choices=THRESHOLDS,
         default="paper",
         help="Gamma_L: the paper's eq 3a, effective_stress (mu sigma'_v/sigma_v), box (mu)",
     )

@@ -19,9 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 from pathlib import Path
-from urllib.parse import urlparse
 
 import numpy as np
 
@@ -39,6 +37,7 @@ from ._args import (
     positive_int,
     probability,
     size_bytes,
+    warn_if_remote,
 )
 
 DEFAULT_NC = "seisliq_map.nc"
@@ -253,19 +252,6 @@ def _window() -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
 
-def warn_if_remote(address: str) -> None:
-    """A dask scheduler runs the code its clients send; one on another machine can run code
-    here too (results are unpickled). Say so when the address is not this machine's."""
-    host = urlparse(address if "://" in address else f"tcp://{address}").hostname or ""
-    if host not in ("localhost", "127.0.0.1", "::1", "") and not host.startswith("127."):
-        print(
-            f"seisliq map: warning: --scheduler {address} is not on this machine: a dask "
-            "scheduler and its workers exchange pickled code and data; use only a cluster you "
-            "trust (see docs/maps.md, Security)",
-            file=sys.stderr,
-        )
-
-
 def _chunks(text: str) -> int | str:
     if text.strip().lower() == "auto":
         return "auto"
@@ -478,7 +464,7 @@ def run(args) -> int:
     default_run = req.event is None and req.shakemap is None and req.scenario is None
     output, plot = _checked_outputs(args, req, default_run)
     if args.scheduler is not None:
-        warn_if_remote(args.scheduler)
+        warn_if_remote(args.scheduler, "seisliq map")
     ds, names, notes = maps.build_map(req)
     if default_run and args.output is None:
         output = check_output(names.get("netcdf", DEFAULT_NC), "--output")
@@ -560,7 +546,3 @@ def _write_extras(args, output: Path, plot: str | None) -> None:
                 fig = plot_map(saved)
         save_figure(fig, plot)
         print(f"wrote {Path(plot).resolve()}")
-
-
-# renamed public (issue 23); kept for seisliq.cli.hazard until it imports parse_bbox
-_bbox = parse_bbox
