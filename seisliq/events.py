@@ -28,8 +28,10 @@ import re
 import warnings
 from pathlib import Path
 
+from ._xml import check_xml
 from .constants import MAGNITUDE_RANGE
 from .geo import epicentral_km
+from .grids.budget import default_budget, format_bytes
 from .seismic import PAPER_EQ6
 
 __all__ = [
@@ -243,8 +245,6 @@ def check_parse_size(path: str | Path, budget: int | None, what: str) -> int:
     pass ``budget`` [bytes] (None: :func:`seisliq.grids.budget.default_budget`), about
     :data:`METADATA_BYTES_PER_BYTE` per byte: ValueError with the estimate; return the
     estimate [bytes] otherwise."""
-    from .grids.budget import default_budget, format_bytes
-
     budget = default_budget() if budget is None else int(budget)
     size = Path(path).stat().st_size
     need = int(BASE_BYTES + METADATA_BYTES_PER_BYTE * size)
@@ -518,8 +518,6 @@ def read_events(path: str | Path, memory: int | None = None) -> list[Event]:
             raise ValueError(f"event JSON {path}: nested too deeply to be a catalog") from None
     # ObsPy (about 0.5 s to import) only for a QuakeML file: the maps import this module
     from obspy import read_events as read_quakeml
-
-    from ._xml import check_xml
 
     check_xml(path, f"catalog {path}")
     try:

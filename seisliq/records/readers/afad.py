@@ -37,6 +37,7 @@ from ._common import (
     ACCELERATION_UNITS,
     FormatError,
     channel_code,
+    check_sampling_rate,
     event_dict,
     half_unit,
     make_trace,
@@ -159,8 +160,6 @@ def _decimals(token: str) -> int:
 
 def _sampling(header: dict, path) -> tuple[int, float]:
     """(NUMBER OF DATA, SAMPLING INTERVAL [s]), checked."""
-    from ._common import check_sampling_rate
-
     npts_text = _required(header, "NUMBER OF DATA")[1]
     if not re.fullmatch(r"\d+", npts_text) or not 2 <= int(npts_text) <= MAX_SAMPLES:
         raise FormatError(

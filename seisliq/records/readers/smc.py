@@ -43,6 +43,7 @@ from ._common import (
     FormatError,
     NotATimeSeries,
     channel_code,
+    check_sampling_rate,
     event_dict,
     fixed_width,
     half_unit,
@@ -143,8 +144,6 @@ def _headers(lines: list[str]):
 
 def _counts(lines: list[str], ints, reals, body_start: int, path) -> tuple[int, int, float]:
     """(comment lines, samples, samples per second), each checked against the file."""
-    from ._common import check_sampling_rate
-
     n_comments, npts = ints[15], ints[16]
     if not (math.isfinite(n_comments) and 0 <= n_comments <= len(lines) - body_start):
         raise FormatError(
