@@ -39,3 +39,43 @@ def _writes_nothing_in_the_working_directory():
     yield
     new = set(os.listdir(cwd)) - before - _TOOL_ENTRIES
     assert not new, f"the test wrote {sorted(new)} into {cwd}: write under tmp_path"
+
+
+def _git_status() -> set[str] | None:
+    """The checkout's changed and untracked files (``git status --porcelain``), or None where
+    the tests do not run in a git checkout."""
+    import subprocess
+
+    try:
+        done = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=all"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return set(done.stdout.splitlines()) if done.returncode == 0 else None
+
+
+def pytest_sessionstart(session):
+    """The checkout's state before the run (on the pytest-xdist controller, or a serial run)."""
+    if not hasattr(session.config, "workerinput"):
+        session.config._seisliq_git_status = _git_status()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """A run that changed the checkout (a file written or modified anywhere in it, at any
+    depth: ``dem/results``, ``tests``...) fails, naming the files (issue 22)."""
+    before = getattr(session.config, "_seisliq_git_status", None)
+    if before is None:
+        return
+    after = _git_status() or set()
+    new = sorted(after - before)
+    if new:
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_line(
+                f"the tests changed the checkout: {new[:10]} (write under tmp_path)", red=True
+            )
+        session.exitstatus = 1

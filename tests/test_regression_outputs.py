@@ -28,8 +28,15 @@ import pandas as pd
 import pytest
 
 HERE = Path(__file__).resolve().parent / "regression"
-STRICT = os.environ.get("SEISLIQ_REGRESSION", "") == "strict"
+_MODE = os.environ.get("SEISLIQ_REGRESSION", "")
+if _MODE not in ("", "strict"):
+    raise ValueError(f"SEISLIQ_REGRESSION must be 'strict' or unset, got {_MODE!r}")
+STRICT = _MODE == "strict"
 STRICT_DIR = Path(os.environ.get("SEISLIQ_REGRESSION_DIR", HERE / "local"))
+#: map variables that are differences of larger numbers (magnitude_margin = limit - Mw): near
+#: zero their rounding is that of their operands, so they are held to 1e-12 of 1 % of the
+#: variable's largest value there (the others to 1e-12 of each value)
+DIFFERENCES = {"magnitude_margin"}
 
 sys.path.insert(0, str(HERE))
 try:
@@ -42,8 +49,8 @@ def _load(name: str) -> dict:
     if not STRICT:
         return json.loads((HERE / name).read_text())
     path = STRICT_DIR / name
-    if not path.exists():
-        pytest.skip(
+    if not path.exists():  # a strict check that compares nothing must not pass
+        pytest.fail(
             f"strict mode: no {path}; make it on the commit before the refactor with "
             f"`python tests/regression/make_reference.py --out {STRICT_DIR}`"
         )
@@ -117,12 +124,13 @@ def test_default_map_variables_match_the_reference():
         assert got["sample_index"] == entry["sample_index"]
         assert got["nan_count"] == entry["nan_count"], f"{name}: NaN cells differ"
         assert got["nan_mask_sha256"] == entry["nan_mask_sha256"], f"{name}: NaN cells moved"
-        # relative 1e-12 of each value, or of 1 % of the variable's largest value: a value
-        # near zero that is a difference (magnitude_margin = limit - Mw) carries the rounding
-        # of its operands (measured with numba for Haswell and Nehalem and NumPy without
-        # AVX-512: 2.4e-10 relative at a margin near 0, 1.2e-15 of the largest margin)
+        # relative 1e-12 of each value; of 1 % of the variable's largest value for the
+        # DIFFERENCES (measured with numba for Haswell and Nehalem and NumPy without AVX-512:
+        # magnitude_margin moved 2.4e-10 relative at a margin near 0, 1.2e-15 of the largest)
         stats = gen.unhex(entry["stats"])
-        floor = 1e-2 * float(np.nanmax(np.abs(stats[1:]))) if np.isfinite(stats).any() else 0
+        floor = 0.0
+        if name in DIFFERENCES and np.isfinite(stats).any():
+            floor = 1e-2 * float(np.nanmax(np.abs(stats[1:])))
         for what in ("sample", "stats"):
             a, b = gen.unhex(got[what]), gen.unhex(entry[what])
             bad = [i for i in range(len(b)) if not _close(a[i], b[i], floor=floor)]
@@ -160,7 +168,7 @@ def test_records_table_of_the_shared_folder_matches(shared_data):
         "sinking_model",
     }
     if STRICT and not (STRICT_DIR / "records_reference.csv").exists():
-        pytest.skip(f"strict mode: no {STRICT_DIR / 'records_reference.csv'}")
+        pytest.fail(f"strict mode: no {STRICT_DIR / 'records_reference.csv'}")
     where = STRICT_DIR if STRICT else HERE
     ref = pd.read_csv(where / "records_reference.csv", dtype=str, keep_default_na=False)
     now = pd.read_csv(
@@ -224,3 +232,17 @@ def test_the_map_reference_holds_for_other_cpus(tmp_path):
         timeout=900,
     )
     assert done.returncode == 0, done.stdout[-2000:]
+
+
+@pytest.mark.slow
+def test_a_five_percent_change_of_the_shaking_is_caught():
+    # the DEM tolerances are the chaotic spread late in the run; a change of physics shows at
+    # the first samples, where they are ~1e-13: Γ x 1.05 must fail the comparison
+    ref = json.loads((HERE / "dem_reference.json").read_text())["saturated_0.2s"]
+    now = gen.dem_outputs(gamma_factor=1.05)["saturated_0.2s"]
+    caught = []
+    for key in ("sigma2", "intruder_x", "intruder_y", "kinetic_energy"):
+        a, b = gen.unhex(now[key]), gen.unhex(ref[key])
+        err = np.nan_to_num(np.abs(a - b), nan=0.0)
+        caught.append(bool(np.any(err > np.asarray(ref["tolerance"][key]))))
+    assert any(caught), "a 5 % change of Γ passed every tolerance"

@@ -52,6 +52,8 @@ DEM_CASES = (
     ("saturated_0.2s_threads2", {}, {"threads": 2}),
 )
 DEM_SERIES = ("sigma2", "intruder_x", "intruder_y", "kinetic_energy")
+#: the sweep summary of a 0.2 s shake: accel_std_g, bed_slip and bed_slip_deep need a longer run
+#: (their windows start after 0.2 s), so they are NaN here and the test checks they stay so
 SWEEP_KEYS = ("sigma2_final", "accel_std_g", "bed_slip", "bed_slip_deep", "weight_ratio", "steps")
 
 
@@ -90,13 +92,16 @@ def _state(scene, perturb: int):
     return engine
 
 
-def dem_outputs(perturb: int = 0) -> dict:
-    """The DEM observables, from the committed settled state (read, never written)."""
+def dem_outputs(perturb: int = 0, gamma_factor: float = 1.0) -> dict:
+    """The DEM observables, from the committed settled state (read, never written);
+    ``gamma_factor`` scales the shaking's Γ (for the test that a change is caught)."""
     from seisliq.dem.observe import run
     from seisliq.dem.scene import load_scene
     from seisliq.dem.sweep import shake
 
     base = load_scene(REPO / "dem" / "saturated.toml")
+    if gamma_factor != 1.0:
+        base = base.replace(shaking={"gamma": base.shaking.gamma * gamma_factor})
     out = {}
     for name, _, numerics in DEM_CASES:
         scene = base.replace(
@@ -232,7 +237,7 @@ def main(argv: list[str]) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if "dem" in what:
         # the strict references of one machine need no tolerances (bit for bit)
-        dem = dem_reference() if out == HERE else dem_outputs()
+        dem = dem_reference() if out.resolve() == HERE else dem_outputs()
         (out / "dem_reference.json").write_text(json.dumps(dem, indent=1) + "\n")
     if "map" in what:
         (out / "map_reference.json").write_text(json.dumps(map_outputs(), indent=1) + "\n")
