@@ -13,8 +13,9 @@ The per-item constants are upper bounds of measurements on seisliq's test model 
 point source split from an area source (147 870 of them: +174 MB); 19 kB per simple-fault
 rupture of about 800 mesh points (24 B a point, lon/lat/depth float64, and about 1 kB of
 objects); 64-99 B per rupture-site context row held by hazardlib (a 60-byte record), which
-seisliq concatenates, sorts and evaluates (means and σ per model) in blocks; 2.3 µs per pair
-of a 5-km complex fault, 31 µs per pair of 1-km simple-fault ruptures of ~200 points.
+seisliq concatenates, sorts and evaluates (means and σ per model) in blocks. The time is
+building the ruptures (most of a run on few sites) plus the pairs (most of a run on many):
+see :data:`SECONDS_PER_RUPTURE`.
 """
 
 from __future__ import annotations
@@ -51,9 +52,25 @@ SITE_BYTES = 1024
 #: Peak memory of reading a CSV site list per byte of the file [bytes] (26 measured on a
 #: 10 MB list of 200 000 sites: lines, rows as dicts of strings, the arrays).
 CSV_BYTES_PER_BYTE = 32
-#: Time per rupture-site pair, and per pair and rupture mesh point [s].
-SECONDS_PER_PAIR = 2.5e-6
-SECONDS_PER_PAIR_POINT = 1.5e-7
+#: Time of a run [s]: building each rupture, and each point of a fault rupture's mesh, then
+#: each rupture-site pair, and each pair and rupture mesh point (the distances). Measured
+#: with ``seisliq.hazard.run.run_hazard`` on tests/data/hazard/small_model.xml (hazardlib
+#: 3.26, 2-core AMD EPYC, load average 1.1-1.8 from other work):
+#: - area discretisation 10, 2, 1 km on 2 sites (1 595, 26 867, 105 275 ruptures: 0.52,
+#:   3.20, 12.11 s): 1.1e-4 s a point rupture; 0.7 km (217 901: 40.85 s, load 3.2)
+#:   1.9e-4 s; the review's 0.5 km (424 469: 74.7 s, load ~4) 1.8e-4 s: 1.8e-4 is kept;
+#: - rupture mesh 1 km on 2 sites (11 915 fault ruptures, 2.63 M mesh points: 8.10 s):
+#:   2.9e-6 s a rupture mesh point;
+#: - 1 600 and 10 000 sites at 10 km (2.51 M, 15.7 M pairs: 2.69, 12.94 s): 8e-7 s a pair;
+#: - a 1-km mesh on 400 sites (4.77 M pairs, 1.05e9 pair-points: 22.59 s): 1.05e-8 s a
+#:   pair and mesh point. The last three rounded up ~10 %.
+#: Checked: 0.7 km on 2 sites is estimated 39.8 s (run 40.85 s); a 2-km rupture mesh on
+#: 1 600 sites (6.29 M pairs) 10.6 s (run 11.26 s). The former constant (2.5e-6 s a pair,
+#: no rupture term) estimated the 0.5-km run at 2.14 s.
+SECONDS_PER_RUPTURE = 1.8e-4
+SECONDS_PER_RUPTURE_POINT = 3.2e-6
+SECONDS_PER_PAIR = 9e-7
+SECONDS_PER_PAIR_POINT = 1.2e-8
 #: Largest magnitude span an MFD of unknown kind is assumed to cover (M 0-10).
 _MAG_SPAN = 10.0
 #: Magnitudes a fault's rupture count is evaluated at (more bins are sampled evenly).
@@ -142,7 +159,9 @@ class Budget:
         terms = {"point sources": points, "fault ruptures": fault, "pairs": pairs}
         driver = max(terms, key=terms.get)
         seconds = sum(
-            (s.ruptures * SECONDS_PER_PAIR + s.rupture_points * SECONDS_PER_PAIR_POINT)
+            s.ruptures * SECONDS_PER_RUPTURE
+            + s.rupture_points * SECONDS_PER_RUPTURE_POINT
+            + (s.ruptures * SECONDS_PER_PAIR + s.rupture_points * SECONDS_PER_PAIR_POINT)
             * self.sites
             for s in sizes
         )
