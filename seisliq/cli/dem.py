@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._dem_args import budgeted, memory_option
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -28,14 +30,16 @@ def register(subparsers) -> None:
     )
     run.add_argument("--threads", type=int, help="override numerics.threads")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.set_defaults(handler=_run)
+    memory_option(run)
+    run.set_defaults(handler=budgeted(_run))
 
     prep = sub.add_parser("prepare", help="deposit and settle a scene, save the settled state")
     prep.add_argument("scene")
     prep.add_argument(
         "-o", "--output", required=True, help="settled-state .npz (absent, or this scene's)"
     )
-    prep.set_defaults(handler=_prepare)
+    memory_option(prep)
+    prep.set_defaults(handler=budgeted(_prepare))
 
     show = sub.add_parser("show", help="plot Σ2(t) and a Fig-3-style velocity snapshot")
     show.add_argument("result", help="netCDF written by 'seisliq dem run'")

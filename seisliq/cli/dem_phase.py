@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._dem_args import budgeted, memory_option
+
 
 def register(dem_subparsers) -> None:
     """Add ``sweep``, ``phase``, ``onset`` and ``calibrate`` to the actions of ``seisliq dem``."""
@@ -40,7 +42,8 @@ def _register_sweep(dem_subparsers) -> None:
     sw.add_argument("--early-stop", action="store_true", help="stop runs once Σ2 has settled")
     sw.add_argument("--states", help="folder of the settled states (default: beside -o)")
     sw.add_argument("--no-progress", action="store_true")
-    sw.set_defaults(handler=_sweep)
+    memory_option(sw)
+    sw.set_defaults(handler=budgeted(_sweep))
 
 
 def _register_phase(dem_subparsers) -> None:
@@ -62,7 +65,8 @@ def _register_phase(dem_subparsers) -> None:
     ph.add_argument("--rho-g", type=float, default=1050.0, help="grain density [kg m-3]")
     ph.add_argument("--rho-b", type=float, default=1030.0, help="intruder density [kg m-3]")
     ph.add_argument("--bed-depth", type=float, help="H [m] of eq 3a for L=... conditions")
-    ph.set_defaults(handler=_phase)
+    memory_option(ph)
+    ph.set_defaults(handler=budgeted(_phase))
 
 
 def _register_onset(dem_subparsers) -> None:
@@ -87,7 +91,8 @@ def _register_onset(dem_subparsers) -> None:
     on.add_argument("--no-early-stop", action="store_true")
     on.add_argument("--states")
     on.add_argument("--seed", type=int, help="packing: numerics.seed (default: the scene's)")
-    on.set_defaults(handler=_onset)
+    memory_option(on)
+    on.set_defaults(handler=budgeted(_onset))
 
 
 def _register_calibrate(dem_subparsers) -> None:
@@ -130,7 +135,8 @@ def _register_calibrate(dem_subparsers) -> None:
         help="f of the wet onset [Hz] (default --freq), or 'similar': "
         "--freq × sqrt((ρ_g−ρ_w)/ρ_g), the dry bed's dimensionless frequency",
     )
-    ca.set_defaults(handler=_calibrate)
+    memory_option(ca)
+    ca.set_defaults(handler=budgeted(_calibrate))
 
 
 def _log(msg: str) -> None:

@@ -24,6 +24,7 @@ compared with a budget of :data:`DEFAULT_MEMORY_GIB` GiB, which the environment 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import zipfile
@@ -358,8 +359,27 @@ def load_state(path: str | Path, scene: Scene) -> Engine:
     return engine
 
 
+@contextlib.contextmanager
+def memory_budget_set(budget_bytes: int | None):
+    """The DEM's memory budget set to ``budget_bytes`` inside the ``with`` block (None: as it
+    is); what ``seisliq dem ... --memory`` does around its run."""
+    if budget_bytes is None:
+        yield
+        return
+    saved = os.environ.get("SEISLIQ_DEM_MEMORY_GIB")
+    os.environ["SEISLIQ_DEM_MEMORY_GIB"] = repr(budget_bytes / 2**30)
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("SEISLIQ_DEM_MEMORY_GIB", None)
+        else:
+            os.environ["SEISLIQ_DEM_MEMORY_GIB"] = saved
+
+
 def memory_budget() -> float:
-    """The memory a preparation or a run may take [bytes] (``SEISLIQ_DEM_MEMORY_GIB``)."""
+    """The memory a preparation or a run may take [bytes] (``SEISLIQ_DEM_MEMORY_GIB``, or
+    ``seisliq dem ... --memory``: :func:`memory_budget_set`)."""
     text = os.environ.get("SEISLIQ_DEM_MEMORY_GIB")
     if text is None:
         return DEFAULT_MEMORY_GIB * 2**30
@@ -489,5 +509,5 @@ def check_memory(scene: Scene, copies: int = 2) -> None:
     detail = ", ".join(f"{k.split(' ')[0]} {format_bytes(v)}" for k, v in parts.items() if v)
     raise ValueError(
         f"{key}: {what} {need / 2**30:.3g} GiB (estimate: {detail}; {copies} engines); "
-        f"allowed {budget / 2**30:.3g} GiB (SEISLIQ_DEM_MEMORY_GIB)"
+        f"allowed {budget / 2**30:.3g} GiB (--memory, or SEISLIQ_DEM_MEMORY_GIB)"
     )

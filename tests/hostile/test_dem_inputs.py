@@ -10,6 +10,8 @@ import re
 import numpy as np
 import pytest
 from hostile import record, run_cli
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from seisliq.cli import main
 from seisliq.dem import observe, sweep
@@ -18,6 +20,7 @@ from seisliq.dem.scene import scene_from_dict, tiny_scene
 
 #: the module (``seisliq.dem.prepare`` the attribute is the function of the same name)
 prepare = importlib.import_module("seisliq.dem.prepare")
+scene_module = importlib.import_module("seisliq.dem.scene")
 
 TOML = """
 name = "tiny"
@@ -238,7 +241,7 @@ def test_a_huge_scene_is_refused_before_allocation(monkeypatch, tmp_path):
     huge = tiny_scene().replace(grains={"count": 100_000_000})
     with pytest.raises(ValueError, match=r"grains\.count: 100,000,000 grains need \d+ GiB.*"):
         prepare.prepare(huge)
-    with pytest.raises(ValueError, match=r"allowed 4 GiB \(SEISLIQ_DEM_MEMORY_GIB\)"):
+    with pytest.raises(ValueError, match=r"allowed 4 GiB \(--memory, or SEISLIQ_DEM_MEMORY_GIB\)"):
         prepare.prepare(huge)
     # a fill height in a wide box implies the count; the budget is an environment variable
     wide = tiny_scene().replace(box={"width": 100.0, "height": 2.0}, grains={"fill_height": 1.0})
@@ -334,10 +337,52 @@ def no_allocation(monkeypatch):
     monkeypatch.delenv("SEISLIQ_DEM_MEMORY_GIB", raising=False)
 
 
+#: the bound's text after "allowed " for the 4 mm grains of PERIODIC
+THINNEST = (
+    "0 (two grain diameters) or >= 0.5 grains.diameter = 0.002 m (a thinner layer holds no "
+    "grain and its drag is meaningless; the run's cost grows as 1/thickness)"
+)
+
+
+@pytest.mark.parametrize("layer", [1e-9, 3e-9, 1e-12, 1e-300, 1e-6, 0.0019999])
+def test_thin_water_layers_are_refused_when_the_scene_is_read(layer):
+    """A layer of 1e-9 m ate 5.8 GB in 24 s, one of 1e-6 m ran at 62 steps/s (review 6):
+    below half a grain diameter a layer holds no grain; refused naming the key and the bound."""
+    with pytest.raises(ValueError, match=r"^scene key water\.layer_thickness ") as err:
+        scene_from_dict(_periodic(water={"layer_thickness": layer}))
+    msg = str(err.value)
+    assert msg == (
+        f"scene key water.layer_thickness out of domain: allowed {THINNEST}, got {layer!r}"
+    )
+    record(f"scene water.layer_thickness = {layer!r}", True)
+
+
+@given(
+    diameter=st.floats(0.002, 0.006),
+    ratio=st.floats(1e-9, 100.0),
+)
+@settings(max_examples=60, deadline=None)
+def test_the_layer_bound_is_half_a_grain_diameter_for_any_diameter(diameter, ratio):
+    """Generated: layer = ratio x grains.diameter passes exactly when ratio >= 0.5, and the
+    message states the bound for that diameter."""
+    d = _periodic(grains={"diameter": diameter}, water={"layer_thickness": ratio * diameter})
+    layer = ratio * diameter
+    if layer >= 0.5 * diameter:
+        assert scene_from_dict(d).water.layer_thickness == layer
+        return
+    with pytest.raises(ValueError, match=r"^scene key water\.layer_thickness out of domain") as e:
+        scene_from_dict(d)
+    assert f">= 0.5 grains.diameter = {0.5 * diameter:g} m" in str(e.value)
+
+
 @pytest.mark.parametrize("layer", [1e-9, 3e-9, 1e-12, 1e-300])
-def test_thin_water_layers_are_refused_before_allocation(no_allocation, layer):
-    """A layer of 1e-9 m ate 5.8 GB in 24 s: the layers (level / h) and each body's span of
-    layers (2 r / h, two arrays per body) are counted, refused with the estimate."""
+def test_thin_water_layers_past_the_bound_are_refused_before_allocation(
+    no_allocation, monkeypatch, layer
+):
+    """The memory guard behind the bound (bound lifted): the layers (level / h) and each
+    body's span of layers (2 r / h, two arrays per body) are counted, refused with the
+    estimate."""
+    monkeypatch.setattr(scene_module, "MIN_LAYER_DIAMETERS", 0.0)
     scene = scene_from_dict(_periodic(water={"layer_thickness": layer}))
     parts = prepare.memory_breakdown(scene)
     span = int(min(2 * 0.004 / layer, 2**62)) + 2  # the intruder's radius sets the span
@@ -348,7 +393,7 @@ def test_thin_water_layers_are_refused_before_allocation(no_allocation, layer):
     assert "\n" not in msg
     assert msg.startswith(f"water.layer_thickness: water layers {layer:.3g} m thick need ")
     assert re.search(r"need [\d.e+]+ GiB \(estimate: grains\.fill_height [\d.]+ KiB, ", msg)
-    assert msg.endswith("allowed 4 GiB (SEISLIQ_DEM_MEMORY_GIB)")
+    assert re.search(r"allowed 4 GiB \((--memory, or )?SEISLIQ_DEM_MEMORY_GIB\)$", msg)
 
 
 def test_thin_water_layers_through_the_cli_end_in_one_line(tmp_path, capsys, no_allocation):
@@ -356,7 +401,8 @@ def test_thin_water_layers_through_the_cli_end_in_one_line(tmp_path, capsys, no_
     path.write_text(PERIODIC.replace('drag = "darcy"', 'drag = "darcy"\nlayer_thickness = 1e-9'))
     rc, _, err = run_cli(_run_argv(path, "-o", str(tmp_path / "o.nc")), capsys)
     assert rc == 2
-    assert "water.layer_thickness: water layers 1e-09 m thick need" in err
+    assert f"water.layer_thickness out of domain: allowed {THINNEST}, got 1e-09" in err
+    assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.nc").exists()
 
 
@@ -614,3 +660,4 @@ def test_an_onset_search_refuses_a_bracket_finer_than_its_rounding(
     assert rc == 2
     assert "rtol must be finite and >= 0.0001" in err
     assert not out.exists()
+
