@@ -125,7 +125,7 @@ def test_weighted_quantile_is_hazen_for_equal_weights():
     [
         (["--sites", "MISSING.csv"], "MISSING.csv: no such file"),
         (["--source-model", "BROKEN"], "not a valid NRML"),
-        (["--sites", "BLANK"], "row 2 .*site 'a'.*layer_depth is missing"),
+        (["--sites", "BLANK"], r"row 1 \(1 = the first site\) .*site 'a'.*layer_depth is missing"),
         (["--bbox", "10,0,5,1"], "--bbox longitudes out of domain"),
     ],
 )

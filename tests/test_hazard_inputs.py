@@ -97,12 +97,13 @@ def test_site_list_reads_soil_and_defaults():
     ("edit", "match"),
     [
         (lambda t: t.replace("east,0.5,0.0,0.3,2650,2.0", "east,0.5,0.0,0.3,2650,"),
-         r"row 3 \(site 'east'\): water_table_depth is missing"),
+         r"row 2 \(1 = the first site\) \(site 'east'\): water_table_depth is missing"),
         (lambda t: t.replace(",mu,", ",friction,"), r"missing column\(s\) mu"),
         (lambda t: t.replace("centre,0.0,0.0,0.2", "centre,0.0,0.0,abc"),
-         r"row 2 \(site 'centre'\): mu is not a number"),
+         r"row 1 \(1 = the first site\) \(site 'centre'\): mu is not a number"),
         (lambda t: t.replace("far,2.0,1.5,0.2", "far,2.0,1.5,-0.2"),
-         r"site 'far': mu out of domain"),
+         r"row 4 \(1 = the first site\) \(site 'far'\): mu out of domain: allowed > 0 and <= 2, "
+         r"got -0.2 "),
     ],
     ids=["blank water table", "no mu column", "text in mu", "negative mu"],
 )  # fmt: skip

@@ -41,6 +41,8 @@ from ..fields.land import land_source
 from ..fields.soil import DEFAULT_LAYER_DEPTH, DEFAULT_VS30, SoilFields
 from ..grids.budget import default_budget, format_bytes
 from ..grids.geo import Grid
+from ..liquefaction.buoyancy import GWD, LAYER_DEPTH, MU, POROSITY, RHO_G
+from ..liquefaction.openquake import VS30
 from ..materials import Soil, get_soil
 from .budget import BASE_BYTES, CSV_BYTES_PER_BYTE
 
@@ -51,6 +53,20 @@ REQUIRED_COLUMNS = ("lon", "lat", "water_table_depth")
 #: Soil columns a preset (``soil=``) may fill when the file lacks them.
 SOIL_COLUMNS = ("mu", "rho_g", "layer_depth")
 _OPTIONAL = ("vs30", "water_table_depth_sd", "layer_depth_sd", "porosity")
+#: Upper bounds of the site values: the liquefaction models' site columns (the map's check,
+#: :mod:`seisliq.liquefaction.buoyancy` and :mod:`~seisliq.liquefaction.openquake`), so both
+#: commands accept the same soil. A standard deviation of a depth is bounded by the depth's
+#: own domain (an sd wider than every allowed depth says nothing about the site).
+UPPER = {
+    "mu": MU.upper,
+    "rho_g": RHO_G.upper,
+    "water_table_depth": GWD.upper,
+    "layer_depth": LAYER_DEPTH.upper,
+    "vs30": VS30.upper,
+    "water_table_depth_sd": GWD.upper,
+    "layer_depth_sd": LAYER_DEPTH.upper,
+    "porosity": POROSITY.upper,
+}
 
 
 def _arr(v, n: int, name: str) -> NDArray[np.float64]:
@@ -137,26 +153,34 @@ class Sites:
         bad = {
             "lon": ~np.isfinite(lon) | (lon < -180) | (lon > 360),
             "lat": ~np.isfinite(lat) | (np.abs(lat) > 90),
-            "mu": ~(self.mu > 0) | ~np.isfinite(self.mu),
-            "rho_g": ~(self.rho_g > self.rho_w) | ~np.isfinite(self.rho_g),
-            "water_table_depth": ~(self.water_table_depth >= 0),
-            "layer_depth": ~(self.layer_depth >= 0),
-            "vs30": ~(self.vs30 > 0) | ~np.isfinite(self.vs30),
-            "water_table_depth_sd": ~(self.water_table_depth_sd >= 0),
-            "layer_depth_sd": ~(self.layer_depth_sd >= 0),
-            "porosity": ~((self.porosity >= 0) & (self.porosity < 1)),
+            "mu": ~((self.mu > 0) & (self.mu <= UPPER["mu"])),
+            "rho_g": ~((self.rho_g > self.rho_w) & (self.rho_g <= UPPER["rho_g"])),
+            "water_table_depth": ~(
+                (self.water_table_depth >= 0)
+                & (self.water_table_depth <= UPPER["water_table_depth"])
+            ),
+            "layer_depth": ~((self.layer_depth >= 0) & (self.layer_depth <= UPPER["layer_depth"])),
+            "vs30": ~((self.vs30 > 0) & (self.vs30 <= UPPER["vs30"])),
+            "water_table_depth_sd": ~(
+                (self.water_table_depth_sd >= 0)
+                & (self.water_table_depth_sd <= UPPER["water_table_depth_sd"])
+            ),
+            "layer_depth_sd": ~(
+                (self.layer_depth_sd >= 0) & (self.layer_depth_sd <= UPPER["layer_depth_sd"])
+            ),
+            "porosity": ~((self.porosity >= 0) & (self.porosity <= UPPER["porosity"])),
         }
         allowed = {
             "lon": "-180..360 degrees",
             "lat": "-90..90 degrees",
-            "mu": "> 0",
-            "rho_g": f"> rho_w = {self.rho_w:g} kg m-3",
-            "water_table_depth": ">= 0 m",
-            "layer_depth": ">= 0 m",
-            "vs30": "> 0 m s-1",
-            "water_table_depth_sd": ">= 0 m",
-            "layer_depth_sd": ">= 0 m",
-            "porosity": "0 <= porosity < 1",
+            "mu": f"> 0 and <= {UPPER['mu']:g}",
+            "rho_g": f"> rho_w = {self.rho_w:g} and <= {UPPER['rho_g']:g} kg m-3",
+            "water_table_depth": f"0 to {UPPER['water_table_depth']:g} m",
+            "layer_depth": f"0 to {UPPER['layer_depth']:g} m",
+            "vs30": f"> 0 and <= {UPPER['vs30']:g} m s-1",
+            "water_table_depth_sd": f"0 to {UPPER['water_table_depth_sd']:g} m",
+            "layer_depth_sd": f"0 to {UPPER['layer_depth_sd']:g} m",
+            "porosity": f"0 to {UPPER['porosity']:g}",
         }
         for name, mask in bad.items():
             mask = mask & comp if name not in ("lon", "lat") else mask
@@ -164,9 +188,10 @@ class Sites:
                 i = int(np.flatnonzero(mask)[0])
                 value = getattr(self, name)[i]
                 raise ValueError(
-                    f"site {self.names[i]!r}: {name} out of domain: allowed {allowed[name]}, "
-                    f"got {value!r} ({int(mask.sum())} site(s) in all)"
+                    f"{_row(i)} (site {self.names[i]!r}): {name} out of domain: allowed "
+                    f"{allowed[name]}, got {value:g} ({int(mask.sum())} site(s) in all)"
                 )
+        _check_duplicates(lon, lat, self.names)
 
     def __len__(self) -> int:
         return int(self.lon.size)
@@ -278,6 +303,27 @@ class Sites:
             raise ValueError(f"sites {path}: {exc}") from None
 
 
+def _row(i: int) -> str:
+    """Site ``i`` (from 0) as both commands number it (the map's site check too)."""
+    return f"row {i + 1} (1 = the first site)"
+
+
+def _check_duplicates(lon: NDArray, lat: NDArray, names: tuple) -> None:
+    """Refuse two sites at one position (hazardlib's comparison: longitude wrapped to
+    -180..180, exact floats), naming both rows."""
+    key = np.rec.fromarrays([(lon + 180.0) % 360.0 - 180.0, lat])
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    if np.any(same):
+        j = int(np.flatnonzero(same)[0])
+        a, b = sorted((int(order[j]), int(order[j + 1])))
+        raise ValueError(
+            f"{_row(b)} (site {names[b]!r}) is at the position of {_row(a)} (site "
+            f"{names[a]!r}), lon {lon[b]:g} lat {lat[b]:g} ({int(same.sum())} repeated "
+            "position(s) in all): give each position once"
+        )
+
+
 def _check_csv_size(path: Path, memory: int | None) -> None:
     """Refuse a site list whose reading would need more than the memory budget."""
     try:
@@ -340,8 +386,8 @@ def _csv_values(
     values: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS + SOIL_COLUMNS}
     values.update({c: [] for c in _OPTIONAL})
     names = []
-    for r, row in enumerate(rows, start=2):
-        name = (row.get("name") or "").strip() or str(r - 1)
+    for r, row in enumerate(rows):
+        name = (row.get("name") or "").strip() or str(r + 1)
         names.append(name)
         for col in values:
             if col not in columns:
@@ -357,8 +403,9 @@ def _csv_values(
 
 
 def _cell(path: Path, r: int, name: str, col: str, text: str) -> float:
-    """The number of one required cell (row ``r``); ValueError naming row, site and column."""
-    where = f"sites {path}: row {r} (site {name!r}): {col}"
+    """The number of one required cell (row ``r`` from 0); ValueError naming row, site and
+    column."""
+    where = f"sites {path}: {_row(r)} (site {name!r}): {col}"
     if text == "":
         raise ValueError(
             f"{where} is missing (blank); every site needs "

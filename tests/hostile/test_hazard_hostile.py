@@ -221,6 +221,57 @@ def test_sites_with_a_repeated_column_are_refused(tmp_path, capsys, column):
     assert f"column {column!r} appears 2 times" in err
 
 
+_FULL = (
+    "name,lon,lat,mu,rho_g,water_table_depth,layer_depth,vs30,water_table_depth_sd,layer_depth_sd"
+)
+_ROW = {"name": "a", "lon": "0.1", "lat": "0.0", "mu": "0.2", "rho_g": "2650",
+        "water_table_depth": "0.0", "layer_depth": "10.0", "vs30": "300",
+        "water_table_depth_sd": "0", "layer_depth_sd": "0"}  # fmt: skip
+# the liquefaction models' site domains (the map's check), and for an sd its depth's domain
+_UPPER = {"mu": "2", "rho_g": "6000", "water_table_depth": "1000", "layer_depth": "1000",
+          "vs30": "5000", "water_table_depth_sd": "1000", "layer_depth_sd": "1000"}  # fmt: skip
+
+
+def _one_site(**values) -> str:
+    row = {**_ROW, **values}
+    return _FULL + "\n" + ",".join(row[c] for c in _FULL.split(",")) + "\n"
+
+
+@pytest.mark.parametrize(
+    ("column", "value"),
+    [(c, v) for c in _UPPER for v in ("1e300", "1e10", "-1")],
+)
+def test_site_values_outside_the_models_domain_are_refused(tmp_path, capsys, column, value):
+    err = _refused(tmp_path, capsys, ONE, sites=_one_site(**{column: value}))
+    assert f"row 1 (1 = the first site) (site 'a'): {column} out of domain" in err, err
+    assert _UPPER[column] in err, err
+    assert f"got {float(value):g} " in err, err
+    assert "np.float64" not in err
+    assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(("column", "upper"), list(_UPPER.items()))
+def test_site_values_at_the_domain_bound_are_accepted(column, upper, tmp_path):
+    from seisliq.hazard.sites import Sites
+
+    p = tmp_path / "sites.csv"
+    p.write_text(_one_site(**{column: upper}))
+    assert getattr(Sites.from_csv(p), column)[0] == float(upper)
+
+
+@pytest.mark.parametrize(
+    ("second", "where"),
+    [("0.1,0.0", "lon 0.1 lat 0"), ("0.10,0.00", "lon 0.1 lat 0"), ("0.1,-0.0", "lon 0.1")],
+    ids=["same", "written differently", "signed zero"],
+)
+def test_a_repeated_site_position_is_refused_before_hazardlib(tmp_path, capsys, second, where):
+    sites = SITES + f"b,{second},0.2,2650,0.0,10.0\n"
+    err = _refused(tmp_path, capsys, ONE, sites=sites)
+    assert "row 2 (1 = the first site) (site 'b') is at the position of row 1" in err, err
+    assert where in err, err
+    assert "There are" not in err
+
+
 def test_huge_site_list_is_refused_before_it_is_read(tmp_path, capsys):
     m, s, out = _files(tmp_path, ONE)
     with s.open("r+b") as fh:  # a sparse 1 TiB file: reading it would never end
