@@ -76,6 +76,11 @@ MIN_STEPS_PER_PERIOD = 20
 MAX_STEPS = 10**10
 #: most numba threads (chunks of the pair forces) a scene may ask for
 MAX_THREADS = 1024
+#: thinnest water layer, in mean grain diameters (``water.layer_thickness``): a thinner layer
+#: holds no grain, so the Darcy drag it exchanges with the grains is meaningless, while the
+#: run's cost (layers, and each body's span of layers) grows as 1/thickness (1e-6 m ran at
+#: 62 steps/s against 72 985 at two diameters). The committed scenes and studies use 1 to 4.
+MIN_LAYER_DIAMETERS = 0.5
 
 #: keys renamed in version 0.2 (old name -> new name), per table; the old names are read for
 #: one more release with a DeprecationWarning
@@ -129,7 +134,8 @@ class Water:
     #: bed's k [m2] at its bulk pore fraction (each layer scaled as Kozeny--Carman)
     permeability: Any = "kozeny-carman"
     viscosity: float = 1.0e-3  #: η [Pa s] (water at 20 °C)
-    layer_thickness: float = 0.0  #: h of the water layers [m] (0: two grain diameters)
+    #: h of the water layers [m] (0: two grain diameters; else >= MIN_LAYER_DIAMETERS d)
+    layer_thickness: float = 0.0
     coupling_interval: int = 1  #: time steps of the grains between two water updates
     #: pore fraction the water stands for in the bed (0: the 2D packing's own, about 0.18);
     #: e.g. 0.4 for a 3D-like pore space (mass of the water and Kozeny--Carman use it)
@@ -453,6 +459,15 @@ def _validate_fluid(s: Scene) -> None:
     _check(w.drag in DRAG_MODELS, "water.drag", " | ".join(DRAG_MODELS), w.drag)
     _positive("water.viscosity", w.viscosity)
     _nonneg("water.layer_thickness", w.layer_thickness)
+    thinnest = MIN_LAYER_DIAMETERS * s.grains.diameter
+    _check(
+        w.layer_thickness == 0 or w.layer_thickness >= thinnest,
+        "water.layer_thickness",
+        f"0 (two grain diameters) or >= {MIN_LAYER_DIAMETERS:g} grains.diameter = "
+        f"{thinnest:g} m (a thinner layer holds no grain and its drag is meaningless; the "
+        "run's cost grows as 1/thickness)",
+        w.layer_thickness,
+    )
     _check(w.coupling_interval >= 1, "water.coupling_interval", ">= 1", w.coupling_interval)
     _check(0 <= w.pore_fraction < 1, "water.pore_fraction", "in [0, 1)", w.pore_fraction)
     _check(w.shear in SHEAR_MODELS, "water.shear", " | ".join(SHEAR_MODELS), w.shear)

@@ -660,4 +660,3 @@ def test_an_onset_search_refuses_a_bracket_finer_than_its_rounding(
     assert rc == 2
     assert "rtol must be finite and >= 0.0001" in err
     assert not out.exists()
-
