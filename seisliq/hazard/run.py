@@ -176,7 +176,7 @@ def build_sites(req: HazardRequest) -> Sites:
             f"more than the budget of {format_bytes(budget)}: split the box, coarsen --res "
             "or give a larger --memory"
         )
-    return Sites.from_grid(
+    sites = Sites.from_grid(
         grid,
         req.soil or "clay",
         water_table_depth=req.water_table_depth,
@@ -186,6 +186,12 @@ def build_sites(req: HazardRequest) -> Sites:
         water_table_depth_sd=req.water_table_depth_sd,
         layer_depth_sd=req.layer_depth_sd,
     )
+    if not sites.computed.any():  # a map of nothing: refused, not written as NaN
+        raise ValueError(
+            f"--bbox {','.join(f'{v:g}' for v in bbox)}: all {len(sites):,} cells at sea: "
+            "use --no-land-mask or another --bbox"
+        )
+    return sites
 
 
 def build_model(req: HazardRequest, sites: Sites) -> SourceModel:

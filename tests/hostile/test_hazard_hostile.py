@@ -302,6 +302,26 @@ def test_absurd_grids_are_refused(tmp_path, capsys, grid, needle):
     assert needle in err, err
 
 
+@pytest.mark.parametrize(
+    ("bbox", "cells"),
+    [("139,38,139.4,38.4", 4), ("-150,0,-149,1", 25), ("-30,-40,-29.6,-39.6", 4)],
+    ids=["off Niigata", "mid-Pacific", "South Atlantic"],
+)
+def test_a_grid_all_at_sea_is_refused_not_written(tmp_path, capsys, bbox, cells):
+    out = tmp_path / "hz.nc"
+    rc, _, err = run_cli(["hazard", f"--bbox={bbox}", "-o", str(out), "--no-plot"], capsys)
+    assert rc == 2, err
+    assert f"--bbox {bbox}: all {cells} cells at sea: use --no-land-mask" in err, err
+    assert not out.exists()
+
+
+def test_a_grid_at_sea_with_no_land_mask_is_computed():
+    from seisliq.hazard.run import HazardRequest, build_sites
+
+    sites = build_sites(HazardRequest(bbox=(139, 38, 139.4, 38.4), res=0.2, land_mask=False))
+    assert sites.computed.sum() == 4
+
+
 # ------------------------------------------------------------------------------- options
 NUMERIC = ["--rupture-mesh-spacing", "--width-of-mfd-bin", "--area-source-discretization",
            "--res", "--water-table-depth", "--layer-depth", "--vs30", "--truncation-level",
