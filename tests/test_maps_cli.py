@@ -108,7 +108,7 @@ def test_event_without_bbox_covers_the_reach(tmp_path):
 
 def test_chunked_cli_run_equals_in_memory(tmp_path):
     base = ["map", "--shaking", "paper", "--event", "Mw=7 lon=0 lat=0 depth=20"]
-    base += ["--bbox=-1,-1,1,1", "--res", "0.05"]
+    base += ["--bbox=-1,-1,1,1", "--res", "0.05", "--no-land-mask"]  # the box is all at sea
     assert main([*base, "-o", str(tmp_path / "a.nc")]) == 0
     assert main([*base, "--chunks", "7", "-o", str(tmp_path / "b.nc")]) == 0
     with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:

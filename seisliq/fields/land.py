@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..grids.geo import Grid
 
-__all__ = ["MASK_RESOLUTION_DEG", "is_land", "land_mask", "land_source"]
+__all__ = ["MASK_RESOLUTION_DEG", "any_land", "is_land", "land_mask", "land_source"]
 
 #: The mask's pixel size [degrees] (1/120: about 0.93 km at the equator).
 MASK_RESOLUTION_DEG = 1.0 / 120.0
@@ -118,3 +118,24 @@ def land_mask(grid: Grid) -> NDArray[np.bool_]:
     first, last = int(rows.min()), int(rows.max())
     band = _band(first, last)
     return band[(rows - first)[:, None], _col_index(grid.lon)[None, :]]
+
+
+#: Mask pixels looked at per step of :func:`any_land` (16 MB of booleans).
+_ANY_PIXELS = 1 << 24
+
+
+def any_land(grid: Grid) -> bool:
+    """True when at least one cell centre of ``grid`` is on land (:func:`land_mask` is not
+    all False), found in bands of the mask's rows: memory stays bounded whatever the grid."""
+    rows = np.unique(_row_index(grid.lat))  # increasing: north to south
+    cols = np.unique(_col_index(grid.lon))
+    step = max(1, _ANY_PIXELS // cols.size)
+    i = 0
+    while i < rows.size:
+        # a band spans at most _CACHE_ROWS rows of the mask and _ANY_PIXELS pixels
+        j = min(int(np.searchsorted(rows, rows[i] + _CACHE_ROWS)), i + step)
+        first, last = int(rows[i]), int(rows[j - 1])
+        if _band(first, last)[(rows[i:j] - first)[:, None], cols[None, :]].any():
+            return True
+        i = j
+    return False

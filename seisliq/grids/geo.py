@@ -12,10 +12,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geo import EARTH_RADIUS_KM
 
-__all__ = ["Grid", "bilinear", "check_lon_range", "fractional_index"]
+__all__ = ["MAX_AXIS_CELLS", "MAX_RES", "Grid", "bbox_shape", "bilinear", "check_lon_range",
+           "fractional_index"]  # fmt: skip
 
 #: Relative slack [-] allowed when a bbox span is compared with a whole number of cells.
 _SPAN_RTOL = 1e-9
+#: Most cells along one axis of a bbox grid: 80 MB of float64 centres (a 360 degree span at
+#: 3.6e-5 degrees, ~4 m); checked before any coordinate is allocated.
+MAX_AXIS_CELLS = 10_000_000
+#: Largest cell size [degrees]: a cell spans at most the 180 degrees from pole to pole.
+MAX_RES = 180.0
 
 
 def _check_lat(name: str, lat: NDArray[np.float64]) -> None:
@@ -45,6 +51,8 @@ def check_lon_range(name: str, west: float, east: float) -> None:
 def _centres(low: float, high: float, n: int, res: float) -> NDArray[np.float64]:
     """``n`` cell centres ``res`` apart inside [low, high]: from ``low`` when the span is ``n``
     cells (to :data:`_SPAN_RTOL`), else centred on the span."""
+    if n == 1:  # one cell at the centre (low - excess/2 + res/2 cancels for a huge res)
+        return np.array([0.5 * (low + high)])
     excess = n * res - (high - low)
     start = low if excess <= _SPAN_RTOL * n * res else low - 0.5 * excess
     return start + (np.arange(n) + 0.5) * res
@@ -86,19 +94,11 @@ class Grid:
         Parameters
         ----------
         west, south, east, north : float  bbox [degrees]; west < east, -90 <= south < north <= 90
-        res : float                       cell size [degrees], > 0
+        res : float                       cell size [degrees], 0 < res <= :data:`MAX_RES`
+
+        The axis counts are checked (:func:`bbox_shape`) before any coordinate is allocated.
         """
-        if not (np.isfinite(res) and res > 0):
-            raise ValueError(f"res out of domain: allowed > 0 degrees, got {res}")
-        if not (np.isfinite(west) and np.isfinite(east) and west < east):
-            raise ValueError(f"bbox out of domain: allowed west < east, got {west}, {east}")
-        check_lon_range("bbox", west, east)
-        if not (-90 <= south < north <= 90):
-            raise ValueError(
-                f"bbox out of domain: allowed -90 <= south < north <= 90, got {south}, {north}"
-            )
-        nx = max(1, int(np.ceil((east - west) / res * (1 - _SPAN_RTOL))))
-        ny = max(1, int(np.ceil((north - south) / res * (1 - _SPAN_RTOL))))
+        ny, nx = bbox_shape(west, south, east, north, res)
         lon = _centres(west, east, nx, res)
         lat = _centres(south, north, ny, res)
         if lat[-1] > 90:
@@ -137,6 +137,33 @@ class Grid:
             np.clip(lb[:, 0], -np.pi / 2, np.pi / 2)
         )
         return (EARTH_RADIUS_KM**2 * dlon * band)[:, None]
+
+
+def bbox_shape(
+    west: float, south: float, east: float, north: float, res: float
+) -> tuple[int, int]:
+    """(nlat, nlon) of :meth:`Grid.from_bbox` without allocating anything: the bbox and ``res``
+    checked, and each axis at most :data:`MAX_AXIS_CELLS` cells (ValueError naming the axis)."""
+    if not (np.isfinite(res) and 0 < res <= MAX_RES):
+        raise ValueError(f"res out of domain: allowed 0 < res <= {MAX_RES:g} degrees, got {res:g}")
+    if not (np.isfinite(west) and np.isfinite(east) and west < east):
+        raise ValueError(f"bbox out of domain: allowed west < east, got {west}, {east}")
+    check_lon_range("bbox", west, east)
+    if not (-90 <= south < north <= 90):
+        raise ValueError(
+            f"bbox out of domain: allowed -90 <= south < north <= 90, got {south}, {north}"
+        )
+    counts = []
+    for axis, span in (("latitude", north - south), ("longitude", east - west)):
+        n = np.ceil(span / res * (1 - _SPAN_RTOL))  # float: inf for a res of 5e-324
+        if not n <= MAX_AXIS_CELLS:
+            raise ValueError(
+                f"res {res:g} degrees gives {n:.3g} cells along {axis} ({span:g} degrees): "
+                f"allowed at most {MAX_AXIS_CELLS:,} per axis: use a coarser --res or a "
+                "smaller --bbox"
+            )
+        counts.append(max(1, int(n)))
+    return counts[0], counts[1]
 
 
 def fractional_index(src: NDArray[np.float64], dst: NDArray[np.float64]) -> NDArray[np.float64]:

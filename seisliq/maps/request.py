@@ -34,13 +34,14 @@ import pandas as pd
 
 from ..constants import G
 from ..events import Event
+from ..fields.land import any_land
 from ..fields.rasters import field_on_grid, grid_from_file, soil_from_netcdf
 from ..fields.shakemap_grid import read_shakemap
 from ..fields.soil import SOIL_FIELDS, SoilFields
 from ..geo import EARTH_RADIUS_KM
 from ..grids.budget import check_in_memory, choose_chunks, default_budget
 from ..grids.cf import FLAG, reflag_uncovered
-from ..grids.geo import Grid
+from ..grids.geo import Grid, bbox_shape
 from ..groundmotion import ROUTES
 from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
 from ..probability import DEFAULT_MU_SIGMA_LN, DEFAULT_NODES, exceedance
@@ -329,9 +330,37 @@ def gmm_reach_km(event: Event, soil: SoilFields, vs30: float, req: MapRequest) -
     return float(reach.max()) if reach.size else float("nan")
 
 
-def _grid_and_soil(req: MapRequest, budget: int | None = None):
+def _n_vars(req: MapRequest) -> int:
+    """Variables the map allocates: the paper route's selection (+ p and land), else all 16."""
+    return len(req.variables) + 3 if req.shaking == "paper" and req.variables is not None else 16
+
+
+def _sized(req: MapRequest, shape: tuple[int, int], budget: int):
+    """(the chunks of a map of ``shape`` cells, a note or None): refused (ValueError) where
+    the map would not fit ``budget`` -- called before the grid or any raster is allocated."""
+    if req.chunks is None:
+        check_in_memory(shape[0] * shape[1], budget, _n_vars(req))
+        return None, None
+    chunks, why = choose_chunks(
+        shape,
+        budget,
+        window=req.window,
+        asked=None if req.chunks == "auto" else req.chunks,
+        variables=_n_vars(req),
+    )
+    return chunks, f"{shape[0] * shape[1]:,} cells, {why}"
+
+
+def _grid_and_soil(req: MapRequest, budget: int):
     """(event, grid, soil, output names of a scenario file, notes, the ShakeMap read (or
-    None), and the cells each raster input leaves without a value: name -> bool mask)."""
+    None), the cells each raster input leaves without a value: name -> bool mask, and the
+    map's chunks). The map's size is checked against ``budget`` before its grid or any
+    raster is allocated."""
+
+    def bbox_grid(w: float, s: float, e: float, n: float, r: float) -> Grid:
+        _sized(req, bbox_shape(w, s, e, n, r), budget)
+        return Grid.from_bbox(w, s, e, n, r)
+
     notes: list[str] = []
     names: dict = {}
     missing: dict[str, np.ndarray] = {}
@@ -359,7 +388,7 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
     elif req.template is not None:
         grid = grid_from_file(req.template)
     elif req.bbox is not None:
-        grid = Grid.from_bbox(*req.bbox, res if res is not None else DEFAULT_RES)
+        grid = bbox_grid(*req.bbox, res if res is not None else DEFAULT_RES)
     elif grid is None or (res is not None and req.shaking != "shakemap"):
         if grid is None:
             vs = req.vs30 if isinstance(req.vs30, int | float) else None
@@ -372,11 +401,14 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
         else:
             w, s = grid.lon_bounds[0, 0], grid.lat_bounds[0, 0]
             e, n = grid.lon_bounds[-1, 1], grid.lat_bounds[-1, 1]
-        grid = Grid.from_bbox(w, s, e, n, res if res is not None else DEFAULT_RES)
+        grid = bbox_grid(w, s, e, n, res if res is not None else DEFAULT_RES)
     elif res is not None and req.shaking == "shakemap":
         w, s = grid.lon_bounds[0, 0], grid.lat_bounds[0, 0]
         e, n = grid.lon_bounds[-1, 1], grid.lat_bounds[-1, 1]
-        grid = Grid.from_bbox(w, s, e, n, res)
+        grid = bbox_grid(w, s, e, n, res)
+    chunks, note = _sized(req, grid.shape, budget)
+    if note is not None:
+        notes.append(note)
     if req.soil_file is not None:
         soil = soil_from_netcdf(req.soil_file, soil, grid)
         for name in soil.varying():
@@ -393,7 +425,19 @@ def _grid_and_soil(req: MapRequest, budget: int | None = None):
         soil = soil.replace(water_table_depth=float(water))
     if req.threshold != soil.threshold:
         soil = soil.replace(threshold=req.threshold)
-    return event, grid, soil, names, notes, sm, missing
+    return event, grid, soil, names, notes, sm, missing, chunks
+
+
+def _all_at_sea(req: MapRequest, grid: Grid) -> str:
+    """The refusal of a grid whose every cell the land mask puts at sea (a map of nothing)."""
+    if req.bbox is not None:
+        box = "bbox {:g},{:g},{:g},{:g}".format(*req.bbox)
+    else:
+        box = f"grid lon {grid.lon[0]:g}..{grid.lon[-1]:g}, lat {grid.lat[0]:g}..{grid.lat[-1]:g}"
+    return (
+        f"all {grid.size:,} cells of the {box} are at sea by the land mask (global-land-mask, "
+        "GLOBE 1 km): nothing to map; use --no-land-mask or another --bbox"
+    )
 
 
 def _flag_uncovered(ds, missing: dict):
@@ -428,25 +472,13 @@ def build_map(req: MapRequest, budget: int | None = None):
     columns = ("gwd", "vs30") if req.shaking == "gmm" or req.vs30 is not None else ("gwd",)
     columns = [c for c in GRID_COLUMNS if c in columns] + list(req.site_rasters)
     check_grid_columns(req.models, columns)
-    event, grid, soil, names, notes, sm, missing = _grid_and_soil(req, budget)
+    event, grid, soil, names, notes, sm, missing, chunks = _grid_and_soil(req, budget)
+    if req.land_mask and not any_land(grid):
+        raise ValueError(_all_at_sea(req, grid))
     rasters = {
         name: field_on_grid(path, grid, argument=f"site_rasters: {name}")
         for name, path in req.site_rasters.items()
     }
-    chunks = req.chunks
-    # variables the map allocates: the paper route's selection (+ p and land), else all 16
-    n_vars = len(req.variables) + 3 if req.shaking == "paper" and req.variables is not None else 16
-    if chunks is None:
-        check_in_memory(grid.size, budget, n_vars)
-    else:
-        chunks, why = choose_chunks(
-            grid.shape,
-            budget,
-            window=req.window,
-            asked=None if chunks == "auto" else chunks,
-            variables=n_vars,
-        )
-        notes.append(f"{grid.size:,} cells, {why}")
     buoyancy_sigma = req.modes.get("buoyancy", "integrate")
     vs30 = req.vs30 if req.vs30 is not None else DEFAULT_VS30
     if isinstance(vs30, str | os.PathLike):

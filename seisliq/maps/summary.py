@@ -86,7 +86,7 @@ def summarize(path: str | os.PathLike) -> str:
                 far = max(far, float(np.max(dist[liq])))
         line = f"{head}; liquefiable: {cells} cells, {area:.4g} km2"
         if has_distance:
-            line += f", farthest {far if cells else float('nan'):.4g} km from the epicentre"
+            line += f", farthest {far:.4g} km from the epicentre" if cells else ", farthest: none"
     return line
 
 

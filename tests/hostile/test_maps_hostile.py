@@ -581,3 +581,134 @@ def test_shakemap_route_on_a_box_partly_outside_flags_those_cells(tmp_path, caps
     beyond = np.broadcast_to(lon > 139.2, flag.shape)
     assert np.all(flag[beyond] == FLAG["outside_shakemap"])
     assert np.all(flag[~beyond] == FLAG["computed"])
+
+
+# ------------------------------------------- review findings 1, 2, 10: grids sized and placed
+def _peak_bytes(fn) -> tuple[int, object]:
+    """(peak bytes traced while ``fn()`` ran, its result or the exception it raised)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        try:
+            got = fn()
+        except ValueError as exc:
+            got = exc
+        return tracemalloc.get_traced_memory()[1], got
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize(
+    ("bbox", "res", "axis"),
+    [
+        ((138.0, 36.0, 139.0, 37.0), 1e-9, "latitude"),  # 1e9 cells per axis: 8 GB each
+        ((138.0, 36.0, 139.0, 37.0), 5e-8, "latitude"),
+        ((138.0, 36.0, 139.0, 36.5), 5e-8, "longitude"),  # 1e7 rows allowed, 2e7 columns not
+        ((138.0, 36.0, 139.0, 37.0), 5e-324, "latitude"),  # inf cells
+        ((-180.0, -90.0, 180.0, 90.0), 3.5e-5, "longitude"),
+    ],
+)
+def test_axis_counts_are_refused_before_any_coordinate_is_allocated(bbox, res, axis):
+    from seisliq.grids.geo import MAX_AXIS_CELLS, bbox_shape
+
+    peak, got = _peak_bytes(lambda: Grid.from_bbox(*bbox, res))
+    assert isinstance(got, ValueError)
+    assert f"cells along {axis}" in str(got)
+    assert f"at most {MAX_AXIS_CELLS:,} per axis" in str(got)
+    assert peak < 1 << 20  # nothing of the grid's size was allocated
+    with pytest.raises(ValueError, match=f"cells along {axis}"):
+        bbox_shape(*bbox, res)
+    record(f"Grid.from_bbox({bbox}, {res:g})", True)
+
+
+def test_axis_count_at_the_limit_is_allowed():
+    from seisliq.grids.geo import MAX_AXIS_CELLS, bbox_shape
+
+    assert bbox_shape(0.0, 0.0, 1.0, 1.0, 1.0 / MAX_AXIS_CELLS) == (MAX_AXIS_CELLS,) * 2
+    assert (
+        bbox_shape(138.0, 36.0, 139.0, 37.0, 0.02)
+        == Grid.from_bbox(138.0, 36.0, 139.0, 37.0, 0.02).shape
+    )
+
+
+@pytest.mark.parametrize(("res", "extra"), [("2e-4", []), ("1e-5", []), ("2e-4", ["--chunks"])])
+def test_map_past_the_budget_is_refused_before_its_grid_and_rasters(tmp_path, capsys, res, extra):
+    # 2.5e7 (1e10) cells: before the fix the grid and the water-table raster regridded onto it
+    # (200 MB) were allocated before the budget refused the map
+    water = _water_raster(tmp_path / "wtd.nc", [138.0, 139.0], [36.0, 37.0])
+    argv = ["--event", "Mw=7 lon=138.5 lat=36.5 depth=10", "--bbox=138,36,139,37", "--res", res]
+    argv += ["--water-table-depth", str(water), "--memory", "1G", *extra]
+    if extra:
+        argv += ["16"]  # 16 x 16 chunks: the task graph alone passes the budget
+    peak, (rc, err, out) = _peak_bytes(lambda: _map(tmp_path, capsys, *argv))
+    assert rc == 2
+    assert "cells" in err, err
+    assert "budget" in err, err
+    assert peak < 16 << 20, peak
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("res", ["180.5", "1e17", "1e300"])
+def test_cells_wider_than_the_globe_are_refused(tmp_path, capsys, res):
+    rc, err, out = _map(tmp_path, capsys, *BOX, "--res", res, "--shaking", "paper")
+    assert rc == 2
+    assert "res out of domain: allowed 0 < res <= 180 degrees" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("res", [1.0000001, 2.0, 7.5, 100.0, 179.99, 180.0])
+@pytest.mark.parametrize(
+    "bbox",
+    [(138.0, 36.0, 139.0, 37.0), (138.123, 36.0001, 138.124, 36.0002), (-0.7, -0.5, 0.3, 0.5)],
+)
+def test_one_cell_lies_at_the_centre_of_its_box(bbox, res):
+    w, s, e, n = bbox
+    grid = Grid.from_bbox(w, s, e, n, res)
+    assert grid.shape == (1, 1)
+    assert grid.lon[0] == 0.5 * (w + e)
+    assert grid.lat[0] == 0.5 * (s + n)
+
+
+#: boxes whose every cell the land mask puts at sea (the Sea of Japan off Yamagata, the
+#: Gulf of Guinea, the mid-Pacific, the South Atlantic)
+SEA_BOXES = ["138.9,38.6,139.2,38.9", "-1,-1,1,1", "-150,10,-149,11", "-20,-40,-19.5,-39.5"]
+
+
+@pytest.mark.parametrize("bbox", SEA_BOXES)
+@pytest.mark.parametrize("route", ["gmm", "paper"])
+def test_a_map_of_nothing_but_sea_is_refused(tmp_path, capsys, bbox, route):
+    argv = ["map", "--event", "Mw=7 lon=139.1 lat=38.1 depth=10", f"--bbox={bbox}"]
+    argv += ["--res", "0.1", "--shaking", route, "-o", str(tmp_path / "m.nc")]
+    rc, _out, err = run_cli(argv, capsys)
+    assert rc == 2
+    assert f"of the bbox {bbox} are at sea by the land mask" in err, err
+    assert "use --no-land-mask or another --bbox" in err
+    assert not (tmp_path / "m.nc").exists()
+    # without the mask the same box is a map
+    rc, _out, err = run_cli([*argv, "--no-land-mask"], capsys)
+    assert rc == 0, err
+
+
+def test_any_land_agrees_with_the_mask_on_generated_grids():
+    from seisliq.fields.land import any_land, land_mask
+
+    rng = np.random.default_rng(10)
+    seen = set()
+    for _ in range(40):
+        w, s = rng.uniform(-180, 170), rng.uniform(-80, 70)
+        size, res = rng.uniform(0.05, 3.0), rng.choice([0.01, 0.05, 0.3])
+        grid = Grid.from_bbox(w, s, w + size, s + size, res)
+        expected = bool(land_mask(grid).any())
+        assert any_land(grid) is expected, (w, s, size, res)
+        seen.add(expected)
+    assert seen == {True, False}  # both kinds were generated
+
+
+def test_summary_of_a_map_without_liquefiable_cells_says_none(tmp_path, capsys):
+    argv = ["map", "--event", "Mw=4 lon=138.5 lat=36.5 depth=30", "--bbox=138,36,139,37"]
+    argv += ["--res", "0.5", "--shaking", "paper", "-o", str(tmp_path / "m.nc")]
+    rc, out, err = run_cli(argv, capsys)
+    assert rc == 0, err
+    assert "liquefiable: 0 cells, 0 km2, farthest: none" in out, out
+    assert "nan" not in out
