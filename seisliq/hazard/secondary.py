@@ -466,6 +466,44 @@ def secondary_hazard(
     """
     t0 = time.perf_counter()
     settings = settings or HazardSettings()
+    mods, levels, checked = _checked_inputs(
+        sites, site_table, models, p_levels, shaking_sigma, minimum_intensity_g
+    )
+    run = _Run(mods, checked, {m.name: _with_minimum(m, minimum_intensity_g) for m in mods},
+               levels, shaking_sigma, nodes, _truncation(settings),
+               float(settings.investigation_time), resolve_gmms(settings, model))  # fmt: skip
+    stats: dict = {"seconds_models": 0.0}
+    acc, skipped = _accumulate(run, model, sites, settings, stats)
+    out = _statistics(run, acc, len(sites), keep_realizations)
+    ds = _dataset(run, out, sites, settings, skipped, keep_realizations)
+    ds.attrs.update(_attributes(run, model, settings, minimum_intensity_g, stats, t0))
+    return ds
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What every step of :func:`secondary_hazard` shares: the models and their checked site
+    inputs, the levels, the shaking settings, T and the GMM logic tree."""
+
+    mods: tuple[LiquefactionModel, ...]
+    checked: dict[str, SiteInputs]
+    wrapped: dict[str, LiquefactionModel]  #: with the minimum intensity applied
+    levels: NDArray[np.float64]
+    shaking_sigma: str
+    nodes: int
+    truncation: float | None
+    investigation_time: float
+    gmms: dict
+
+
+def _truncation(settings: HazardSettings) -> float | None:
+    t = settings.truncation_level
+    return None if t is None or t >= Z_MAX else float(t)
+
+
+def _checked_inputs(sites, site_table, models, p_levels, shaking_sigma, minimum_intensity_g):
+    """Step 1: (models, levels, each model's checked site inputs), every input refused in one
+    line before any computation (nothing half)."""
     mods = _models(models)
     levels = _levels(p_levels)
     if shaking_sigma not in MODES:
@@ -479,58 +517,32 @@ def secondary_hazard(
                          f"{minimum_intensity_g!r}")  # fmt: skip
     n = len(sites)
     checked = {}
-    for m in mods:  # every model's inputs before any computation: nothing half
+    for m in mods:
         s = site_inputs(m, site_table)
         if s.n != n:
             raise LiquefactionInputError(f"{m.name}: the site table has {s.n} rows, the sites {n}")
         checked[m.name] = s
-    wrapped = {m.name: _with_minimum(m, minimum_intensity_g) for m in mods}
-    need_pgv = any("PGV" in m.intensity for m in mods)
-    gmms = resolve_gmms(settings, model)
-    t = settings.truncation_level
-    trunc = None if t is None or t >= Z_MAX else float(t)
-    T = float(settings.investigation_time)
-    L = levels.size
-    keys = [(trt, g) for trt in gmms for g in gmms[trt]]
-    acc = {
-        m.name: {k: np.zeros((n, 2 + L)) for k in keys}  # rate, far rate, exceedance rates
-        for m in mods
-    }
-    skipped = np.zeros((len(mods), n))
-    stats: dict = {"seconds_models": 0.0}
+    return mods, levels, checked
+
+
+def _accumulate(run: _Run, model, sites, settings, stats: dict):
+    """Step 2: per model and GMM branch, the (S, 2 + L) sums of the rate, its far-field part
+    and the exceedance rates over the blocks of rupture-site pairs; and the skipped pairs."""
+    n, L = len(sites), run.levels.size
+    keys = [(trt, g) for trt in run.gmms for g in run.gmms[trt]]
+    acc = {m.name: {k: np.zeros((n, 2 + L)) for k in keys} for m in run.mods}
+    skipped = np.zeros((len(run.mods), n))
+    need_pgv = any("PGV" in m.intensity for m in run.mods)
     for blk in shaking_blocks(model, sites, settings, pgv=need_pgv, stats=stats):
         tm = time.perf_counter()
         far = blk.rrup > settings.far_field_km
-        for im, m in enumerate(mods):
-            base = checked[m.name]
+        for im, m in enumerate(run.mods):
+            base = run.checked[m.name]
             pairs = SiteInputs(
                 m.name, blk.sid.size, {k: v[blk.sid] for k, v in base.values.items()}
             )
-            wm = wrapped[m.name]
             for g, name in enumerate(blk.gmms):
-                x, s = blk.ln_pga[g], blk.sigma_pga[g]
-                xv = None if blk.ln_pgv is None else blk.ln_pgv[g]
-                sv = None if blk.sigma_pgv is None else blk.sigma_pgv[g]
-                ok = np.isfinite(x) & np.isfinite(s) & (s >= 0)
-                if xv is not None:
-                    ok &= np.isfinite(xv) & np.isfinite(sv) & (sv >= 0)
-                x = np.where(ok, x, 0.0)
-                s = np.where(ok, s, 0.0)
-                if xv is not None:
-                    xv, sv = np.where(ok, xv, 0.0), np.where(ok, sv, 0.0)
-                p = probability_given_shaking(
-                    wm, pairs, x if "PGA" in m.intensity else None,
-                    s if "PGA" in m.intensity else None, blk.mag, shaking_sigma, nodes,
-                    ln_pgv_median=xv, sigma_ln_pgv=sv, truncation=trunc,
-                )  # fmt: skip
-                e = exceedance_given_shaking(
-                    wm, pairs, x, s, blk.mag, levels, ln_pgv_median=xv, sigma_ln_pgv=sv,
-                    truncation=trunc, mode=shaking_sigma,
-                )  # fmt: skip
-                p = np.where(ok, p, 0.0)
-                e = np.where(ok[:, None], e, 0.0)
-                r = _effective_rate(blk.rate, blk.probs_occur, p, T)
-                re = _effective_rate(blk.rate, blk.probs_occur, e, T)
+                r, re, ok = _branch_rates(run, run.wrapped[m.name], m, pairs, blk, g)
                 a = acc[m.name][(blk.trt, name)]
                 a[:, 0] += np.bincount(blk.sid, weights=r, minlength=n)
                 a[:, 1] += np.bincount(blk.sid, weights=np.where(far, r, 0.0), minlength=n)
@@ -539,86 +551,133 @@ def secondary_hazard(
                 if g == 0:
                     skipped[im] += np.bincount(blk.sid, weights=(~ok).astype(float), minlength=n)
         stats["seconds_models"] += time.perf_counter() - tm
-    computed = np.asarray(sites.computed, dtype=bool)
-    out_rate = np.full((len(mods), n), np.nan)
-    out_pt = np.full((len(mods), n), np.nan)
-    out_far = np.full((len(mods), n), np.nan)
-    out_exc = np.full((len(mods), n, L), np.nan)
-    out_poe = np.full((len(mods), n, L), np.nan)
-    rlz_rates = None
-    labels: list = []
-    weights = None
-    for im, m in enumerate(mods):
+    return acc, skipped
+
+
+def _branch_rates(run: _Run, wm, m, pairs, blk, g: int):
+    """The rate of liquefaction and the exceedance rates of each pair of a block for one GMM
+    (index ``g``), and which pairs had a finite shaking (the others count 0)."""
+    x, s = blk.ln_pga[g], blk.sigma_pga[g]
+    xv = None if blk.ln_pgv is None else blk.ln_pgv[g]
+    sv = None if blk.sigma_pgv is None else blk.sigma_pgv[g]
+    ok = np.isfinite(x) & np.isfinite(s) & (s >= 0)
+    if xv is not None:
+        ok &= np.isfinite(xv) & np.isfinite(sv) & (sv >= 0)
+    x = np.where(ok, x, 0.0)
+    s = np.where(ok, s, 0.0)
+    if xv is not None:
+        xv, sv = np.where(ok, xv, 0.0), np.where(ok, sv, 0.0)
+    p = probability_given_shaking(
+        wm, pairs, x if "PGA" in m.intensity else None,
+        s if "PGA" in m.intensity else None, blk.mag, run.shaking_sigma, run.nodes,
+        ln_pgv_median=xv, sigma_ln_pgv=sv, truncation=run.truncation,
+    )  # fmt: skip
+    e = exceedance_given_shaking(
+        wm, pairs, x, s, blk.mag, run.levels, ln_pgv_median=xv, sigma_ln_pgv=sv,
+        truncation=run.truncation, mode=run.shaking_sigma,
+    )  # fmt: skip
+    p = np.where(ok, p, 0.0)
+    e = np.where(ok[:, None], e, 0.0)
+    T = run.investigation_time
+    r = _effective_rate(blk.rate, blk.probs_occur, p, T)
+    re = _effective_rate(blk.rate, blk.probs_occur, e, T)
+    return r, re, ok
+
+
+def _statistics(run: _Run, acc, n: int, keep_realizations: bool) -> dict:
+    """Step 3: the logic-tree means (rate, p_T, far-field share, exceedance) per model, and
+    the realizations' rates when asked."""
+    M, L, T = len(run.mods), run.levels.size, run.investigation_time
+    out = {
+        "rate": np.full((M, n), np.nan),
+        "p_t": np.full((M, n), np.nan),
+        "far": np.full((M, n), np.nan),
+        "exc": np.full((M, n, L), np.nan),
+        "poe": np.full((M, n, L), np.nan),
+        "rlz": None,
+        "labels": [],
+        "weights": None,
+    }
+    for im, m in enumerate(run.mods):
         # (S * (2 + L), 1) per branch: every quantity through one realization table
         flat = {k: v.reshape(-1, 1) for k, v in acc[m.name].items()}
-        values, weights, labels = realizations(flat, gmms, np.ones(1))
-        st = statistics(values, weights, T, quantiles=(0.5,))
+        values, out["weights"], out["labels"] = realizations(flat, run.gmms, np.ones(1))
+        st = statistics(values, out["weights"], T, quantiles=(0.5,))
         mean = st["rate"].reshape(n, 2 + L)
         pt = st["p_t"].reshape(n, 2 + L)
-        out_rate[im] = mean[:, 0]
-        out_pt[im] = pt[:, 0]
+        out["rate"][im] = mean[:, 0]
+        out["p_t"][im] = pt[:, 0]
         with np.errstate(invalid="ignore", divide="ignore"):
-            out_far[im] = np.where(mean[:, 0] > 0, mean[:, 1] / mean[:, 0], 0.0)
-        out_exc[im] = mean[:, 2:]
-        out_poe[im] = pt[:, 2:]
+            out["far"][im] = np.where(mean[:, 0] > 0, mean[:, 1] / mean[:, 0], 0.0)
+        out["exc"][im] = mean[:, 2:]
+        out["poe"][im] = pt[:, 2:]
         if keep_realizations:
             v = values.reshape(n, 2 + L, -1)
-            if rlz_rates is None:
-                rlz_rates = np.full((len(mods), v.shape[2], n, 1 + L), np.nan)
-            rlz_rates[im] = np.moveaxis(v[:, [0, *range(2, 2 + L)], :], 2, 0)
-    for arr in (out_rate, out_pt, out_far):
-        arr[:, ~computed] = np.nan
-    for arr in (out_exc, out_poe):
-        arr[:, ~computed, :] = np.nan
-    names = [m.name for m in mods]
+            if out["rlz"] is None:
+                out["rlz"] = np.full((M, v.shape[2], n, 1 + L), np.nan)
+            out["rlz"][im] = np.moveaxis(v[:, [0, *range(2, 2 + L)], :], 2, 0)
+    return out
+
+
+def _dataset(run: _Run, out: dict, sites, settings, skipped, keep_realizations: bool):
+    """Step 4: the Dataset (module docstring), sites that are not computed NaN."""
+    computed = np.asarray(sites.computed, dtype=bool)
+    for key in ("rate", "p_t", "far", "exc", "poe"):
+        out[key][:, ~computed] = np.nan
+    T, levels, n = run.investigation_time, run.levels, len(sites)
     coords = {
-        "model": names,
-        "model_reference": ("model", [m.reference for m in mods]),
+        "model": [m.name for m in run.mods],
+        "model_reference": ("model", [m.reference for m in run.mods]),
         "site": np.arange(n),
         "lon": ("site", sites.lon),
         "lat": ("site", sites.lat),
         "p_level": levels,
     }
     data = {
-        "rate": (("model", "site"), out_rate, {
+        "rate": (("model", "site"), out["rate"], {
             "long_name": "annual rate of liquefaction (mean over the GMM logic tree)",
             "units": "yr-1"}),
-        "p_t": (("model", "site"), out_pt, {
+        "p_t": (("model", "site"), out["p_t"], {
             "long_name": f"probability of liquefaction in {T:g} yr (mean over the logic tree)",
             "units": "1"}),
-        "rate_exceedance": (("model", "site", "p_level"), out_exc, {
+        "rate_exceedance": (("model", "site", "p_level"), out["exc"], {
             "long_name": "annual rate of shaking with P(liq) > p_level", "units": "yr-1"}),
-        "poe_exceedance": (("model", "site", "p_level"), out_poe, {
+        "poe_exceedance": (("model", "site", "p_level"), out["poe"], {
             "long_name": f"probability in {T:g} yr of shaking with P(liq) > p_level (mean "
             "over the logic tree)", "units": "1"}),
-        "far_field_share": (("model", "site"), out_far, {
+        "far_field_share": (("model", "site"), out["far"], {
             "long_name": f"share of the rate from ruptures beyond {settings.far_field_km:g} km "
             "(Rrup)", "units": "1"}),
         "skipped_pairs": (("model", "site"), skipped.astype(np.int64), {
             "long_name": "rupture-site pairs skipped for a non-finite shaking"}),
     }  # fmt: skip
-    if keep_realizations and rlz_rates is not None:
-        coords["realization"] = labels
-        coords["realization_weight"] = ("realization", np.asarray(weights))
+    if keep_realizations and out["rlz"] is not None:
+        coords["realization"] = out["labels"]
+        coords["realization_weight"] = ("realization", np.asarray(out["weights"]))
         coords["quantity"] = ["rate", *[f"exceedance_{p:g}" for p in levels]]
         data["rate_realizations"] = (
-            ("model", "realization", "site", "quantity"), rlz_rates,
+            ("model", "realization", "site", "quantity"), out["rlz"],
             {"long_name": "rate (quantity 'rate') and exceedance rates per realization",
              "units": "yr-1"},
         )  # fmt: skip
-    ds = xr.Dataset(data, coords=coords)
+    return xr.Dataset(data, coords=coords)
+
+
+def _attributes(run: _Run, model, settings, minimum_intensity_g, stats, t0) -> dict:
+    """Step 5: the provenance (settings, logic tree, counts, seconds, references)."""
     buoyancy_only = ("mu_sigma_ln", "mu_branches", "quadrature_nodes", "prune",
                      "prune_tolerance_per_yr")  # fmt: skip
     attrs = {k: v for k, v in settings.attrs().items() if k not in buoyancy_only}
     attrs.update(
         title="classical liquefaction hazard by model (seisliq.hazard.secondary)",
         source_model=model.name,
-        shaking_sigma=shaking_sigma,
-        shaking_nodes=int(nodes),
+        shaking_sigma=run.shaking_sigma,
+        shaking_nodes=int(run.nodes),
         minimum_intensity_g="none" if minimum_intensity_g is None else minimum_intensity_g,
         exceedance="rate that P(liq | IM, site) > p_level (strict)",
         gmm_logic_tree="; ".join(
-            f"{trt}: " + ", ".join(f"{g} {w:g}" for g, w in d.items()) for trt, d in gmms.items()
+            f"{trt}: " + ", ".join(f"{g} {w:g}" for g, w in d.items())
+            for trt, d in run.gmms.items()
         ),
         pairs=int(stats["pairs"]),
         ruptures=int(stats["ruptures"]),
@@ -627,10 +686,9 @@ def secondary_hazard(
         seconds_gmm=float(stats["seconds_gmm"]),
         seconds_models=float(stats["seconds_models"]),
     )
-    for m in mods:
+    for m in run.mods:
         attrs[f"reference_{m.name}"] = m.reference
-    ds.attrs.update(attrs)
-    return ds
+    return attrs
 
 
 # ---------------------------------------------------------------------------- engine jobs
