@@ -41,6 +41,7 @@ from ..grids.geo import Grid
 __all__ = [
     "MAX_PGA_G",
     "MAX_PGV",
+    "MAX_SIGMA_LN",
     "ShakeMapGrid",
     "check_values",
     "read_bytes_estimate",
@@ -61,6 +62,10 @@ MAX_PGA_G = 10.0
 #: Largest plausible PGV [m s-1]: the largest recorded are about 3 m s-1 (TCU068, 1999
 #: Chi-Chi Mw 7.6, ~3 m s-1; Kaikoura 2016 ~3 m s-1); 10 m s-1 leaves the same room.
 MAX_PGV = 10.0
+#: Largest plausible standard deviation of a ln field (STDPGA, STDPGV, STDPSA*) [ln units]: a
+#: factor e^3 = 20 at one sigma. ShakeMap's grids hold 0.1-0.9 (Loma Prieta: 0.08-0.59) and
+#: GMM sigmas are 0.5-1.0; a larger value is a corrupt file or a unit error (%g read as ln).
+MAX_SIGMA_LN = 3.0
 #: Fewest bytes one node of ``k`` fields takes in grid_data: a one-digit number and one
 #: separator (blank or newline) per field.
 _MIN_BYTES_PER_FIELD = 2
@@ -286,7 +291,20 @@ def _check_coordinates(path, lon, lat, rows) -> None:
         i, j = divmod(k, nlon)
         dlon = (x - lon[j] + 180.0) % 360.0 - 180.0  # a grid past 180° wraps
         if not (abs(dlon) <= _COORD_ATOL and abs(y - lat[lat.size - 1 - i]) <= _COORD_ATOL):
-            raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
+            raise ValueError(_coordinate_error(path, lon, lat, k, x, y))
+
+
+def _coordinate_error(path, lon, lat, k: int, x: float, y: float) -> str:
+    """The message of node ``k`` (file order) at (x, y) where the header puts another point:
+    the header's grid_specification against the node."""
+    i, j = divmod(k, lon.size)
+    return (
+        f"{path}: grid_data node {k + 1} is at lon {x:.6g}, lat {y:.6g}; the header's "
+        f"grid_specification (lon {lon[0]:.6g} to {lon[-1]:.6g}, lat {lat[0]:.6g} to "
+        f"{lat[-1]:.6g}, nlon {lon.size} x nlat {lat.size}, rows north to south) puts it at "
+        f"lon {lon[j]:.6g}, lat {lat[lat.size - 1 - i]:.6g}: the header contradicts its "
+        "nodes, or the LON/LAT columns are not in ShakeMap row order"
+    )
 
 
 def _spec_numbers(path, spec: dict[str, str]):
@@ -350,7 +368,8 @@ def _check_size(path, nlon: int, nlat: int, ncols: int, kept: int, data_bytes: i
 
 def check_values(path, name: str, values: NDArray[np.float64], lon, lat) -> None:
     """Refuse values no shaking can have: PGA above :data:`MAX_PGA_G`, PGV above
-    :data:`MAX_PGV`, a negative standard deviation (STD*). NaN, inf and negative shaking are
+    :data:`MAX_PGV`, a negative standard deviation (STD*), a ln one (STD* but STDMMI) above
+    :data:`MAX_SIGMA_LN`. NaN, inf and negative shaking are
     left to the map, which flags those cells."""
     if name == "PGA":
         bad, bound = np.isfinite(values) & (values > MAX_PGA_G), f"> {MAX_PGA_G:g} g"
@@ -361,6 +380,12 @@ def check_values(path, name: str, values: NDArray[np.float64], lon, lat) -> None
     elif name.startswith("STD"):
         bad, bound = values < 0, "< 0"
         why = "a standard deviation is >= 0"
+        if not bad.any() and name != "STDMMI":  # STDMMI is in intensity units, not ln
+            bad, bound = np.isfinite(values) & (values > MAX_SIGMA_LN), f"> {MAX_SIGMA_LN:g}"
+            why = (
+                f"a ln standard deviation above {MAX_SIGMA_LN:g} (a factor 20 at one sigma; "
+                "ShakeMaps hold 0.1-0.9): a corrupt file or a unit error"
+            )
     else:
         return
     if bad.any():
@@ -513,11 +538,12 @@ def _parse_table(path: Path, raw: bytes, block: tuple[int, int], all_names, usec
         )
     cube_xy = full[:, :2].reshape(nlat, nlon, 2)[::-1]
     dlon = (cube_xy[:, :, 0] - lon[None, :] + 180.0) % 360.0 - 180.0
-    if not (
-        np.all(np.abs(dlon) <= _COORD_ATOL)
-        and np.allclose(cube_xy[:, :, 1], lat[:, None], atol=_COORD_ATOL, rtol=0)
-    ):
-        raise ValueError(f"{path}: LON/LAT columns are not in ShakeMap row order")
+    off = ~(
+        (np.abs(dlon) <= _COORD_ATOL) & (np.abs(cube_xy[:, :, 1] - lat[:, None]) <= _COORD_ATOL)
+    )
+    if off.any():
+        k = int(np.flatnonzero(off[::-1].ravel())[0])  # the first in file order
+        raise ValueError(_coordinate_error(path, lon, lat, k, full[k, 0], full[k, 1]))
     return full[:, 2:].T
 
 

@@ -712,3 +712,54 @@ def test_summary_of_a_map_without_liquefiable_cells_says_none(tmp_path, capsys):
     assert rc == 0, err
     assert "liquefiable: 0 cells, 0 km2, farthest: none" in out, out
     assert "nan" not in out
+
+
+# ------------------------------------ review findings 8, 20: sigma bounds, header vs nodes
+@pytest.mark.parametrize("value", ["3.0001", "10", "1e6", "1e300"])
+@pytest.mark.parametrize("where", ["grid", "uncertainty"])
+def test_sigma_above_the_plausible_bound_is_refused(tmp_path, capsys, value, where):
+    sigma = [0.5] * 9
+    sigma[7] = value
+    bad = _grid_xml(tmp_path, sigma=sigma, name=f"{where}.xml")
+    argv = ["--shakemap", str(bad)]
+    if where == "uncertainty":
+        argv = ["--shakemap", str(_grid_xml(tmp_path)), "--uncertainty", str(bad)]
+    rc, err, out = _map(tmp_path, capsys, *argv)
+    assert rc == 2
+    assert str(bad) in err
+    assert "STDPGA > 3 at 1 node(s)" in err, err
+    assert f"e.g. {float(value):.6g} at lon 139.1, lat 38" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", [0.0, 2.999, 3.0])
+def test_sigma_up_to_the_bound_is_mapped(tmp_path, capsys, value):
+    rc, err, out = _map(tmp_path, capsys, "--shakemap", str(_grid_xml(tmp_path, sigma=value)))
+    assert rc == 0, err
+    with xr.open_dataset(out) as ds:
+        assert_allclose(ds["pga_sigma_ln"].values, value, rtol=1e-12)
+
+
+@pytest.mark.parametrize("fast", [True, False])
+@pytest.mark.parametrize(
+    ("spec", "node", "at", "expected"),
+    [
+        ({"lon_max": "149.2"}, 2, "lon 139.1, lat 38.2", "lon 144.1, lat 38.2"),
+        ({"lon_min": "139.05"}, 1, "lon 139, lat 38.2", "lon 139.05, lat 38.2"),
+        ({"lat_min": "37.0"}, 4, "lon 139, lat 38.1", "lon 139, lat 37.6"),
+        ({"lat_max": "38.4"}, 1, "lon 139, lat 38.2", "lon 139, lat 38.4"),
+    ],
+)
+def test_header_contradicting_its_nodes_names_both(tmp_path, monkeypatch, fast, spec, node, at,
+                                                   expected):  # fmt: skip
+    import seisliq.fields.shakemap_grid as reader
+
+    if not fast:  # the parse of every node (no pyarrow)
+        monkeypatch.setattr(reader, "_parse_arrow", lambda *args: None)
+    path = _grid_xml(tmp_path, **spec)
+    with pytest.raises(ValueError, match="grid_specification") as info:
+        read_shakemap(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: grid_data node {node} is at {at}; ")
+    assert f"puts it at {expected}: the header contradicts its nodes" in msg
+    record(f"read_shakemap({spec}, fast={fast})", True)
