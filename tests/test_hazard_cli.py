@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -218,3 +220,47 @@ def test_tiles_on_a_dask_client_give_the_serial_rates(tmp_path):
     assert_allclose(remote.rate, serial.rate, rtol=1e-12, atol=0)
     assert_allclose(remote.curve, serial.curve, rtol=1e-12, atol=0)
     assert (serial.rate > 0).any()
+
+
+def test_cli_bounds_agree_with_the_library():
+    """The parser's --memory minimum and --truncation-level maximum are the library's (the
+    parser does not import the library)."""
+    from seisliq.cli import hazard as cli
+    from seisliq.hazard import budget, settings
+
+    assert cli.MIN_MEMORY == budget.BASE_BYTES
+    assert cli.MAX_TRUNCATION_LEVEL == settings.MAX_TRUNCATION_LEVEL
+
+
+@pytest.mark.parametrize("t", [10.000001, 1e300, math.inf, math.nan, -1.0])
+def test_truncation_level_out_of_its_domain_is_refused(t):
+    from seisliq.hazard.settings import HazardSettings
+
+    with pytest.raises(ValueError, match=r"truncation_level out of domain: allowed 0 to 10"):
+        HazardSettings(truncation_level=t)
+    assert HazardSettings(truncation_level=10.0).truncation_level == 10.0
+
+
+def test_soil_help_says_a_site_list_has_no_default(capsys):
+    assert main(["hazard", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "clay (default)" not in text
+    assert "a grid's soil (default clay)" in text
+    assert "no default: a list lacking them needs --soil" in text
+
+
+@pytest.mark.parametrize(
+    ("spec", "needle"),
+    [
+        ("BooreEtAl2O14", "--gmm: unknown ground-motion model 'BooreEtAl2O14'; close names"),
+        ("a b", "--gmm: 'a b' is not a ground-motion model name"),
+        ("[GMPETable]", "--gmm: '[GMPETable]' is not a ground-motion model name"),
+        ("GMPETable", "--gmm: GMPETable needs arguments"),
+    ],
+)
+def test_gmm_errors_name_the_option_once(spec, needle):
+    from seisliq.cli.hazard import _gmm
+
+    with pytest.raises(ValueError, match=re.escape(needle)) as info:
+        _gmm(spec)
+    assert str(info.value).count("gmm:") == 1

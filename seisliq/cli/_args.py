@@ -102,11 +102,17 @@ def nonempty(text: str) -> str:
     return text
 
 
-def size_bytes(text: str) -> int:
-    """A memory size: bytes, or with a unit K, M, G, T (powers of 1024; ``2G``, ``512MiB``)."""
+#: The range of every ``--memory``: 1 MiB to 1 PiB (no machine holds more; a larger number is
+#: a typing error, not a budget).
+MEMORY_MIN = 1 << 20
+MEMORY_MAX = 1 << 50
+_UNITS = (("K", 1 << 10), ("M", 1 << 20), ("G", 1 << 30), ("T", 1 << 40), ("P", 1 << 50))
+
+
+def _size(text: str, minimum: int) -> int:
     t = text.strip().upper().removesuffix("IB").removesuffix("B")
     scale = 1
-    for unit, factor in (("K", 1 << 10), ("M", 1 << 20), ("G", 1 << 30), ("T", 1 << 40)):
+    for unit, factor in _UNITS:
         if t.endswith(unit):
             t, scale = t[:-1], factor
             break
@@ -114,9 +120,36 @@ def size_bytes(text: str) -> int:
         value = float(t) * scale
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a memory size (e.g. 2G, 512M): {text!r}") from None
-    if not (math.isfinite(value) and value >= 1 << 20):
-        raise argparse.ArgumentTypeError(f"must be at least 1M, got {text!r}")
+    if not (math.isfinite(value) and minimum <= value <= MEMORY_MAX):
+        low = _format_size(minimum)
+        raise argparse.ArgumentTypeError(
+            f"must be a memory size from {low} to 1P (e.g. 2G, 512M), got {text!r}"
+        )
     return int(value)
+
+
+def _format_size(n: int) -> str:
+    for unit, factor in reversed(_UNITS):
+        if n >= factor and n % factor == 0:
+            return f"{n // factor}{unit}"
+    return f"{n}"
+
+
+def size_bytes(text: str) -> int:
+    """A memory size from 1M to 1P: bytes, or with a unit K, M, G, T, P (powers of 1024;
+    ``2G``, ``512MiB``)."""
+    return _size(text, MEMORY_MIN)
+
+
+def memory_size(minimum: int):
+    """The type of a ``--memory`` whose command needs at least ``minimum`` bytes (its
+    interpreter and libraries): :func:`size_bytes` refused below ``minimum`` at parse time."""
+
+    def parse(text: str) -> int:
+        return _size(text, max(int(minimum), MEMORY_MIN))
+
+    parse.__name__ = "memory size"
+    return parse
 
 
 def warn_if_remote(address: str, prog: str) -> None:

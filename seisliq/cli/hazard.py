@@ -26,17 +26,35 @@ from seisliq.theory.thresholds import THRESHOLDS
 
 from ._args import (
     Renamed,
+    memory_size,
     nonempty,
     nonnegative,
     positive,
     positive_int,
-    size_bytes,
     warn_if_remote,
 )
 from .map import parse_bbox
 
 DEFAULT_NC = "seisliq_hazard.nc"
 DEFAULT_PNG = "seisliq_hazard.png"
+#: The least --memory of a run [bytes]: seisliq.hazard.budget.BASE_BYTES (the interpreter,
+#: seisliq and hazardlib; every estimate adds it, so less refuses every run). The library is
+#: not imported to build the parser; tests/test_hazard_cli.py checks the two agree.
+MIN_MEMORY = 512 << 20
+#: Largest --truncation-level [sigma]: seisliq.hazard.settings.MAX_TRUNCATION_LEVEL (checked
+#: equal by the same test).
+MAX_TRUNCATION_LEVEL = 10.0
+
+
+def _truncation(text: str) -> float:
+    """``--truncation-level``: 0 to :data:`MAX_TRUNCATION_LEVEL` sigma."""
+    value = nonnegative(text)
+    if value > MAX_TRUNCATION_LEVEL:
+        raise argparse.ArgumentTypeError(
+            f"must be 0 to {MAX_TRUNCATION_LEVEL:g} (sigma; past it use --no-truncation), "
+            f"got {text!r}"
+        )
+    return value
 
 
 def register(subparsers) -> None:
@@ -71,7 +89,12 @@ def _site_options(site) -> None:
     site.add_argument("--sites", type=nonempty, metavar="CSV", help="site list with soil")
     site.add_argument("--bbox", metavar="W,S,E,N", help="grid box [degrees]")
     site.add_argument("--res", type=positive, help="grid cell size [degrees] (0.2)")
-    site.add_argument("--soil", help="soil preset: clay (default), sand, quicksand, beads, dem")
+    site.add_argument(
+        "--soil",
+        help="soil preset: clay, sand, quicksand, beads, dem; a grid's soil (default clay), and "
+        "with --sites the mu, rho_g, layer_depth of a list without those columns (no default: "
+        "a list lacking them needs --soil)",
+    )
     site.add_argument("--water-table-depth", type=nonnegative, help="L [m] of a grid")
     site.add_argument("--layer-depth", type=nonnegative, help="H [m] of a grid (10)")
     site.add_argument(
@@ -98,7 +121,7 @@ def _hazard_options(hz) -> None:
         help="ground-motion models (weights normalised) for every TRT; default: one per "
         "TRT (BooreEtAl2014, ParkerEtAl2020SInter/SSlab, Atkinson2008prime)",
     )
-    hz.add_argument("--truncation-level", type=nonnegative, help="sigma truncation (3)")
+    hz.add_argument("--truncation-level", type=_truncation, help="sigma truncation, 0 to 10 (3)")
     hz.add_argument("--no-truncation", action="store_true", help="untruncated lognormal")
     hz.add_argument("--maximum-distance", type=positive, help="integration distance [km]")
     hz.add_argument("-T", "--investigation-time", type=positive, default=50.0, help="[yr] (50)")
@@ -146,9 +169,9 @@ def _output_options(out) -> None:
     out.add_argument("--tile-sites", type=positive_int, default=4096, help="sites per tile")
     out.add_argument(
         "--memory",
-        type=size_bytes,
-        help="memory budget, e.g. 2G (default: half the RAM, at most 4G): site lists, grids "
-        "and source models estimated past it are refused before they are built",
+        type=memory_size(MIN_MEMORY),
+        help="memory budget, 512M to 1P, e.g. 2G (default: half the RAM, at most 4G): site "
+        "lists, grids and source models estimated past it are refused before they are built",
     )
     out.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
 
@@ -165,11 +188,6 @@ def _gmm(text: str | None):
             continue
         name, _, w = item.partition(":")
         name = name.strip()
-        if not name.isidentifier() or not name.isascii():
-            raise ValueError(
-                f"--gmm: {name!r} is not a ground-motion model name: allowed hazardlib class "
-                "names (e.g. BooreEtAl2014), each with an optional :weight, separated by commas"
-            )
         try:
             weight = float(w) if w else 1.0
         except ValueError:
@@ -186,11 +204,8 @@ def _gmm(text: str | None):
     # the library, imported when the command runs (seisliq --help stays fast)
     from seisliq.groundmotion.gmm import load_gmm
 
-    for name in out:  # every named model built once here: errors name --gmm
-        try:
-            load_gmm(name)
-        except ValueError as exc:
-            raise ValueError(f"--gmm: {str(exc).removeprefix('gmm: ')}") from None
+    for name in out:  # every named model built once here (its name checked there)
+        load_gmm(name, what="--gmm")
     return {"*": out}
 
 

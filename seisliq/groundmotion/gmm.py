@@ -146,42 +146,43 @@ _VALID = None  # hazardlib's ``valid`` once imported (the collection above runs 
 _hazardlib = import_hazardlib  # its name before issue 23, for one release
 
 
-def load_gmm(name: str):
+def load_gmm(name: str, what: str = "gmm"):
     """A hazardlib ground-motion model instance by its class name; ValueError naming close
     names when it does not exist, when it is not a bare class name (hazardlib's TOML specs,
     which can open table files by name, are refused), when it cannot be built without
-    arguments, or when it has no PGA (PGV is optional)."""
+    arguments, or when it has no PGA (PGV is optional). ``what`` names the input in the
+    messages (the CLIs: ``--gmm``)."""
     valid = import_hazardlib()
     # hazardlib: an optional heavy dependency, imported when used
     from openquake.hazardlib.gsim.base import registry
 
     if not isinstance(name, str) or not name.strip():
-        raise ValueError(f"gmm: a model name is needed, got {name!r}")
+        raise ValueError(f"{what}: a model name is needed, got {name!r}")
     name = name.strip()
     if not (name.isidentifier() and name.isascii()):
         raise ValueError(
-            f"gmm: {name!r} is not a ground-motion model name: allowed a hazardlib class name "
+            f"{what}: {name!r} is not a ground-motion model name: allowed a hazardlib class name "
             "(e.g. BooreEtAl2014), no parameters or table files"
         )
     if name not in registry:
         close = difflib.get_close_matches(name, list(registry), n=5, cutoff=0.6)
         hint = f"; close names: {', '.join(close)}" if close else ""
-        raise ValueError(f"gmm: unknown ground-motion model {name!r}{hint}")
+        raise ValueError(f"{what}: unknown ground-motion model {name!r}{hint}")
     try:
         gsim = valid.gsim(name)
     except Exception as exc:  # a model that needs arguments (tables, branches) or files
         text = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(
-            f"gmm: {name} needs arguments seisliq does not give it ({type(exc).__name__}: "
+            f"{what}: {name} needs arguments seisliq does not give it ({type(exc).__name__}: "
             f"{text}); choose a model that takes none"
         ) from None
     imts = {i.__name__ for i in gsim.DEFINED_FOR_INTENSITY_MEASURE_TYPES}
     if "PGA" not in imts:
-        raise ValueError(f"gmm: {name} does not predict PGA; choose a model that does")
+        raise ValueError(f"{what}: {name} does not predict PGA; choose a model that does")
     missing = set(gsim.REQUIRES_SITES_PARAMETERS) - _SITE_PARAMETERS
     if missing:
         raise ValueError(
-            f"gmm: {name} needs site parameter(s) {sorted(missing)}, which seisliq does not "
+            f"{what}: {name} needs site parameter(s) {sorted(missing)}, which seisliq does not "
             f"provide (it provides {sorted(_SITE_PARAMETERS)})"
         )
     return gsim

@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_MAG_EDGES",
     "FAR_FIELD_KM",
     "MAXMAG",
+    "MAX_TRUNCATION_LEVEL",
     "MINMAG",
     "HazardSettings",
     "check_magnitudes",
@@ -48,6 +49,10 @@ DEFAULT_CURVE_LEVELS = (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0, 10.0)
 FAR_FIELD_KM = 100.0
 #: Largest magnitude hazardlib's integration distances allow (openquake MAXMAG).
 MAXMAG = 10.2
+#: Largest truncation level t [sigma]: past 10 sigma the truncated and the untruncated
+#: lognormal differ by less than 1 - Phi(10) = 7.6e-24 (say untruncated: None); the engine
+#: check (secondary_check) allows the same 0 to 10.
+MAX_TRUNCATION_LEVEL = 10.0
 #: Smallest magnitude of a run without ``minimum_magnitude`` (openquake MINMAG).
 MINMAG = 2.5
 
@@ -142,8 +147,11 @@ class HazardSettings:
         if self.route == "paper" and self.pga_levels_g is not None:
             raise ValueError("pga_levels_g: the PGA reduction is a check of the gmm route")
         t = self.truncation_level
-        if t is not None and not (math.isfinite(t) and t >= 0):
-            raise ValueError(f"truncation_level out of domain: allowed >= 0 or None, got {t}")
+        if t is not None and not (0 <= t <= MAX_TRUNCATION_LEVEL):
+            raise ValueError(
+                f"truncation_level out of domain: allowed 0 to {MAX_TRUNCATION_LEVEL:g} "
+                f"(sigma) or None (untruncated), got {t}"
+            )
         for name in ("investigation_time", "g", "far_field_km", "prune_tolerance"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):

@@ -189,8 +189,8 @@ def _checked_budget(memory: int | None) -> int:
     budget = default_budget() if memory is None else int(memory)
     if budget < BASE_BYTES:
         raise ValueError(
-            f"memory out of domain: allowed at least {format_bytes(BASE_BYTES)} (the "
-            f"interpreter and its libraries), got {format_bytes(budget)}"
+            f"memory (--memory) out of domain: allowed at least {format_bytes(BASE_BYTES)} "
+            f"(the interpreter and its libraries), got {format_bytes(budget)}"
         )
     return budget
 

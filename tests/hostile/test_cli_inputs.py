@@ -69,7 +69,11 @@ def test_numeric_option_values(tmp_path, capsys, prefix, option, accepted, value
         (["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--bbox=0,1,2"], "W,S,E,N"),
         (["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--bbox=0,2,1,1"], "latitudes"),
         (["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--variables", ","], "--variables"),
-        (["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--variables", "x"], "variables"),
+        # the epicentre is at sea: --no-land-mask, or the map of nothing is refused first
+        (
+            ["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--variables", "x", "--no-land-mask"],
+            "--variables out of domain",
+        ),
         (["map", "--shakemap", "/nonexistent/grid.xml"], "not found"),
         (["map", "--scenario", "/nonexistent.toml"], "cannot read scenario"),
         (["map", "--event", "Mw=7 lon=1 lat=2 depth=3", "--soil", "mud"], "mud"),
@@ -176,11 +180,14 @@ def test_absurd_sizes_are_refused_before_allocation(tmp_path, capsys):
         "-o",
         str(tmp_path / "m.nc"),
     ]
-    rc, _, err = run_cli([*event, "--res", "1e-6"], capsys)
+    rc, _, err = run_cli([*event, "--res", "1e-6"], capsys)  # 2e7 cells along an axis
     assert rc == 2
-    assert "cells need about" in err
+    assert "allowed at most 10,000,000 per axis" in err
+    rc, _, err = run_cli([*event, "--res", "1e-5"], capsys)  # 4e12 cells, each axis counted
+    assert rc == 2
+    assert "4,000,000,000,000 cells need about" in err
     assert "--chunks" in err
-    rc, _, err = run_cli([*event, "--res", "1e-6", "--chunks", "4096"], capsys)
+    rc, _, err = run_cli([*event, "--res", "1e-5", "--chunks", "4096"], capsys)
     assert rc == 2
     assert "task graph" in err
     rc, _, err = run_cli([*event, "--res", "0.05", "--chunks", "auto", "--memory", "1M"], capsys)
@@ -212,3 +219,37 @@ def test_no_input_file_is_modified(tmp_path, shared_data, capsys):
     run_cli(["map", "--scenario", str(scen), "-o", str(tmp_path / "out" / "m.nc")], capsys)
     after = {k: v for k, v in digests(tmp_path).items() if not k.startswith("out")}
     assert after == before
+
+
+# ------------------------------------------------------------------ --memory (review 18)
+@pytest.mark.parametrize(
+    ("text", "accepted"),
+    [("nan", False), ("inf", False), ("-inf", False), ("1e300", False), ("2P", False),
+     ("1.1P", False), ("0.5M", False), ("1M", True), ("1P", True), ("2G", True)],
+)  # fmt: skip
+def test_memory_sizes_have_one_stated_range(text, accepted):
+    import argparse
+
+    from seisliq.cli._args import size_bytes
+
+    if accepted:
+        assert 1 << 20 <= size_bytes(text) <= 1 << 50
+        return
+    with pytest.raises(argparse.ArgumentTypeError, match=r"from 1M to 1P .*got"):
+        size_bytes(text)
+
+
+@pytest.mark.parametrize("text", ["nan", "inf", "1e300", "2P", "1M", "511M"])
+def test_hazard_memory_is_refused_at_parse_time_below_its_base(tmp_path, capsys, text):
+    out = tmp_path / "hz.nc"
+    rc, _, err = run_cli(["hazard", "--memory", text, "-o", str(out)], capsys)
+    assert rc == 2
+    assert "argument --memory: must be a memory size from 512M to 1P" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text", ["10.5", "1e300", "11"])
+def test_hazard_truncation_level_has_the_engine_checks_bound(tmp_path, capsys, text):
+    rc, _, err = run_cli(["hazard", "--truncation-level", text, "-o", str(tmp_path / "h")], capsys)
+    assert rc == 2
+    assert "argument --truncation-level: must be 0 to 10" in err, err
