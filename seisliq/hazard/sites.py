@@ -22,7 +22,10 @@ column                       unit      required
 ===========================  ========  ===================================================
 
 A blank or non-numeric value in a required column is an error naming the row, the site and
-the column, never a default.
+the column, never a default. Values are bounded as the liquefaction models' site columns
+(:data:`UPPER`: μ ≤ 2, ρ_g ≤ 6000 kg m-3, L and H ≤ 1000 m, Vs30 ≤ 5000 m s-1), so that
+``seisliq hazard`` and ``seisliq map`` accept the same soil; two sites at one position are
+refused. Rows are numbered from 1, the first site (as the map's check numbers them).
 """
 
 from __future__ import annotations
