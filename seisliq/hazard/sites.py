@@ -321,7 +321,7 @@ def _check_duplicates(lon: NDArray, lat: NDArray, names: tuple) -> None:
         j = int(np.flatnonzero(same)[0])
         a, b = sorted((int(order[j]), int(order[j + 1])))
         raise ValueError(
-            f"{_row(b)} (site {names[b]!r}) is at the position of {_row(a)} (site "
+            f"{_row(b)} (site {names[b]!r}) is at the position of row {a + 1} (site "
             f"{names[a]!r}), lon {lon[b]:g} lat {lat[b]:g} ({int(same.sum())} repeated "
             "position(s) in all): give each position once"
         )
