@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import sys
 
+from seisliq.events import BASE_BYTES as RECORDS_BASE_BYTES
 from seisliq.theory.thresholds import THRESHOLDS
 
-from ._args import Renamed, nonnegative, positive, size_bytes
+from ._args import Renamed, memory_size, nonnegative, positive
 
 
 def register(subparsers) -> None:
@@ -73,7 +74,7 @@ def register(subparsers) -> None:
     p.add_argument("--full-response", action="store_true", help="remove the full response")
     p.add_argument(
         "--memory",
-        type=size_bytes,
+        type=memory_size(RECORDS_BASE_BYTES),
         help="memory budget, e.g. 2G (default: half the RAM, at most 4G): a file or trace "
         "whose processing would pass it (estimated from its header before reading) is refused "
         "in the report with the estimate",

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..groundmotion.engine_check import engine_session, run_job
 from ..groundmotion.gmm import import_hazardlib
+from .settings import MAX_TRUNCATION_LEVEL
 
 __all__ = ["cali_job", "engine_event_based", "event_rates"]
 
@@ -103,8 +104,11 @@ def write_job(
         put("random_seed", str(int(seed)))
         put("ses_seed", str(int(seed)))
     if truncation is not None:
-        if not (isinstance(truncation, int | float) and 0 <= truncation <= 10):
-            raise ValueError(f"truncation out of domain: allowed 0 to 10, got {truncation!r}")
+        if not (isinstance(truncation, int | float) and 0 <= truncation <= MAX_TRUNCATION_LEVEL):
+            raise ValueError(
+                f"truncation out of domain: allowed 0 to {MAX_TRUNCATION_LEVEL:g}, got "
+                f"{truncation!r}"
+            )
         put("truncation_level", repr(float(truncation)))
     if perils is not None:
         put("secondary_perils", ", ".join(perils))
