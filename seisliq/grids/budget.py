@@ -5,8 +5,9 @@ int8 variables, the copies the netCDF writer makes) on top of :data:`BASE_BYTES`
 map streams its chunks to the file through a window of chunks in flight
 (:func:`seisliq.maps.cf.write_netcdf`): its peak is about ``BASE_BYTES + window ×
 CHUNK_BYTES_PER_CELL × chunk cells``, whatever the size of the grid. The per-cell constants
-were measured with ``/usr/bin/time -f %M`` on 4e6- and 2.5e7-cell maps of every variable
-(docs/maps.md, "Memory"); they are upper bounds of those measurements.
+were measured with ``/usr/bin/time -f %M`` on maps of every variable (docs/maps.md, "Memory");
+they are upper bounds of those measurements. A map on the sites of a CSV
+(:func:`sites_bytes`) costs per site and per column of the file.
 """
 
 from __future__ import annotations
@@ -15,17 +16,35 @@ import math
 import os
 
 __all__ = [
+    "BASE_BYTES",
     "DEFAULT_BUDGET_BYTES",
+    "check_csv_read",
+    "check_in_memory",
     "choose_chunks",
     "default_budget",
     "format_bytes",
     "in_memory_bytes",
+    "sites_bytes",
 ]
 
-#: Interpreter, libraries and the grid's coordinates [bytes].
-BASE_BYTES = 400 << 20
+#: Interpreter, libraries (hazardlib imported) and a small map [bytes]. Measured
+#: (``/usr/bin/time -f %M``, 2 CPUs, gmm route): ``import seisliq.cli, openquake.hazardlib``
+#: 472 MiB; a 16-cell map 566 MiB; the default map (1.2e5 cells) 602 MiB, 613 MiB with its
+#: PNG. 592 MiB keeps the default map with its PNG under the estimate. A cold numba cache
+#: (the first run after an install) adds the compilation once: the 16-cell map 905 MiB, 44 s.
+BASE_BYTES = 592 << 20
 #: Peak bytes per cell of a map computed and written in memory (13 variables) [bytes].
-IN_MEMORY_BYTES_PER_CELL = 200
+#: Measured on the gmm route (16 variables): 1e6 cells 833 MiB, 4e6 cells 1567 MiB, i.e.
+#: 263-280 bytes per cell above the 16-cell map (228 per 13 variables); 240 x 16/13 = 295.
+IN_MEMORY_BYTES_PER_CELL = 240
+#: Peak bytes of a map on the sites of a CSV, per site and per column of the file [bytes].
+#: Measured (gmm route, buoyancy): 5e5 sites x 4 columns 692 MiB, 2e6 x 4 1122 MiB (300 per
+#: site), 5e5 x 12 763 MiB (18.5 per extra column): 240 + 20 per column bound them.
+SITE_BYTES_PER_SITE = 240
+SITE_BYTES_PER_COLUMN = 20
+#: Peak bytes of reading a site CSV with pandas, per byte of the file [bytes]: 3.25 measured
+#: (58 MB, 2e6 x 4 columns: +189 MB), 2.8 (56 MB, 5e5 x 12).
+SITE_READ_BYTES_PER_BYTE = 4
 #: Peak bytes per cell of a chunk in flight (its stacked variables and the per-variable
 #: arrays the writer compresses) [bytes].
 CHUNK_BYTES_PER_CELL = 300
@@ -74,6 +93,26 @@ def check_in_memory(cells: int, budget: int, variables: int = 13) -> None:
         )
 
 
+def sites_bytes(sites: int, columns: int, size: int) -> int:
+    """Estimated peak memory [bytes] of a map on ``sites`` sites of a CSV of ``columns`` columns
+    and ``size`` bytes: the larger of its read (pandas' parse, freed before the map) and its
+    map (the table held, the shaking and the chain per site), on top of :data:`BASE_BYTES`."""
+    read = SITE_READ_BYTES_PER_BYTE * size
+    held = (SITE_BYTES_PER_SITE + SITE_BYTES_PER_COLUMN * columns) * sites
+    return int(BASE_BYTES + max(read, held))
+
+
+def check_csv_read(name: str, size: int, need: int, budget: int, use: str = "read") -> None:
+    """Refuse a site list (``name``: e.g. ``"sites FILE"``) of ``size`` bytes whose ``use``
+    (reading, mapping) needs ``need`` bytes, more than ``budget``: ValueError in one line."""
+    if need > budget:
+        raise ValueError(
+            f"{name}: a site list of {format_bytes(size)} needs about {format_bytes(need)} of "
+            f"memory to {use}, more than the budget of {format_bytes(budget)}: split the list, "
+            "or give a larger --memory"
+        )
+
+
 def choose_chunks(
     shape: tuple[int, int],
     budget: int,
@@ -106,9 +145,9 @@ def choose_chunks(
         cy, cx = min(cy, shape[0]), min(cx, shape[1])
         if cy * cx * per_cell * window <= room:
             _check_graph(shape, (cy, cx), room - cy * cx * per_cell * window)
+            peak = BASE_BYTES + cy * cx * per_cell * window
             return (cy, cx), (
-                f"chunks {cy}x{cx} as asked: about "
-                f"{format_bytes(BASE_BYTES + cy * cx * per_cell * window)} peak with {window} in "
+                f"chunks {cy}x{cx} as asked: about {format_bytes(peak)} peak with {window} in "
                 f"flight (budget {format_bytes(budget)})"
             )
         side = (min(cy, fit), min(cx, fit))

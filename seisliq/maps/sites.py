@@ -14,7 +14,10 @@ coordinates (CF discrete sampling geometry ``featureType = point``).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
@@ -22,7 +25,7 @@ from ..constants import G
 from ..fields.shakemap_grid import read_shakemap
 from ..fields.soil import DEFAULT_VS30, SOIL_FIELDS, SoilFields
 from ..geo import epicentral_km
-from ..grids.budget import check_in_memory
+from ..grids.budget import check_csv_read, sites_bytes
 from ..grids.cf import DOMAIN_FLAGS, VARIABLE_ATTRS
 from ..grids.geo import fractional_index
 from ..groundmotion import ShakingField
@@ -130,9 +133,9 @@ def sites_map(req, budget: int):
     """(Dataset on the sites, {}, notes) of a request with ``sites`` (module docstring); every
     model's site inputs are checked before the shaking is computed."""
 
+    _check_sites_size(req.sites, budget)
     table = read_sites(req.sites)
     n = len(table)
-    check_in_memory(n, budget, len(SITE_VARIABLES) + len(req.models))
     checked = check_sites(req.models, table)
     event, soil, sm = _event_and_soil(req, budget)
     check_map_event(event)
@@ -168,6 +171,35 @@ def sites_map(req, budget: int):
     ds = _site_dataset(req, lon, lat, chain, found)
     ds.attrs = _site_attrs(req, ds.sizes["site"], event, soil, shaking, g)
     return ds, {}, [f"{n} sites of {ds.attrs['sites']}"]
+
+
+#: Bytes of a site CSV read at a time while its rows are counted.
+_COUNT_BLOCK = 1 << 24
+
+
+def _check_sites_size(sites, budget: int) -> None:
+    """Refuse a site list whose read and map would pass ``budget``
+    (:func:`seisliq.grids.budget.sites_bytes`), before pandas reads it: a file's rows and
+    columns are counted in blocks of :data:`_COUNT_BLOCK` bytes (a row per line, an upper
+    bound: blank lines count)."""
+    if isinstance(sites, pd.DataFrame):
+        size = int(sites.memory_usage(deep=True).sum())
+        need = sites_bytes(len(sites), len(sites.columns), size)
+        check_csv_read("sites (a DataFrame)", size, need, budget, "map")
+        return
+    if not os.path.isfile(sites):
+        return  # read_sites says so
+    lines, last, header = 0, b"\n", b""
+    with open(sites, "rb") as fh:
+        while block := fh.read(_COUNT_BLOCK):
+            if not header:
+                header = block.split(b"\n", 1)[0]
+            lines += block.count(b"\n")
+            last = block[-1:]
+    rows = max(lines + (last != b"\n") - 1, 0)
+    size = os.path.getsize(sites)
+    need = sites_bytes(rows, header.count(b",") + 1, size)
+    check_csv_read(f"sites {sites}", size, need, budget, "read and map")
 
 
 #: site CSV column -> the soil field it sets for buoyancy

@@ -104,11 +104,12 @@ def test_header_past_the_memory_budget_is_refused_with_its_estimate(tmp_path, ex
 
 
 def test_cli_memory_budget_reaches_the_reader(tmp_path, capsys):
-    # 400 MiB is the interpreter's share (BASE_BYTES): nothing is left for the grid
+    # BASE_BYTES is the interpreter's share (592 MiB measured): nothing is left for the grid
     path = _grid_xml(tmp_path)
-    rc, err, _out = _map(tmp_path, capsys, "--shakemap", str(path), "--memory", "400M")
+    rc, err, _out = _map(tmp_path, capsys, "--shakemap", str(path), "--memory", "592M")
+    assert BASE_BYTES == 592 << 20
     assert rc == 2
-    assert "memory budget of 400 MiB" in err
+    assert "memory budget of 592 MiB" in err
     assert str(path) in err
 
 
@@ -763,3 +764,88 @@ def test_header_contradicting_its_nodes_names_both(tmp_path, monkeypatch, fast, 
     assert msg.startswith(f"{path}: grid_data node {node} is at {at}; ")
     assert f"puts it at {expected}: the header contradicts its nodes" in msg
     record(f"read_shakemap({spec}, fast={fast})", True)
+
+
+# ----------------------------- review findings 4, 5: the memory model against measured peaks
+def test_default_map_under_its_measured_peak_is_refused(tmp_path, capsys):
+    # the default map (1.2e5 cells) peaks at 613 MiB with its PNG (grids/budget.py): a budget
+    # of 600 MiB is refused before any work (the old 400 MiB base accepted 450 MiB)
+    argv = ["map", "-o", str(tmp_path / "m.nc"), "--no-plot", "--memory", "600M"]
+    rc, _out, err = run_cli(argv, capsys)
+    assert rc == 2
+    assert "120,000 cells need about 625.8 MiB in memory, more than the budget of 600 MiB" in err
+
+
+@pytest.mark.slow  # two runs of ~5 s: the first fills numba's cache (a cold one adds ~340 MiB)
+def test_the_estimate_bounds_a_measured_small_map(tmp_path):
+    import subprocess
+    import sys
+
+    from seisliq.grids.budget import in_memory_bytes
+
+    code = (
+        "import resource, sys; from seisliq.cli import main; "
+        "rc = main(['map', '--event', 'Mw=7 lon=139.1 lat=38.1 depth=10', "
+        "'--bbox=139,38,139.4,38.4', '--res', '0.1', '-o', sys.argv[1]]); "
+        "print(rc, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    )
+    for _ in range(2):  # the second run is measured, on a warm numba cache
+        done = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path / "m.nc")],
+            capture_output=True, text=True, timeout=300, check=False,
+        )  # fmt: skip
+    rc, peak_kib = done.stdout.split()[-2:]
+    assert rc == "0", done.stderr
+    need = in_memory_bytes(16, 16)
+    assert int(peak_kib) * 1024 <= need  # 566 MiB measured, 592 MiB estimated
+    assert int(peak_kib) * 1024 > 0.75 * need  # and not far above it
+
+
+def _sites_csv(path: Path, rows: int, columns: int) -> Path:
+    rng = np.random.default_rng(rows + columns)
+    table = np.c_[rng.uniform(139.0, 139.2, rows), rng.uniform(38.0, 38.2, rows)]
+    table = np.c_[table, np.full((rows, columns - 2), 2.0)]
+    names = ["lon", "lat", "gwd", "vs30", *(f"x{i}" for i in range(columns - 4))][:columns]
+    with open(path, "w") as fh:
+        fh.write(",".join(names) + "\n")
+        np.savetxt(fh, table, fmt="%.5f", delimiter=",")
+    return path
+
+
+@pytest.mark.parametrize(("rows", "columns"), [(200_000, 4), (120_000, 12), (300_000, 3)])
+def test_site_list_past_the_budget_is_refused_before_it_is_read(
+    tmp_path, capsys, monkeypatch, rows, columns
+):
+    from seisliq.grids.budget import format_bytes, sites_bytes
+
+    path = _sites_csv(tmp_path / "sites.csv", rows, columns)
+    size = path.stat().st_size
+    need = sites_bytes(rows, columns, size)
+    assert need == BASE_BYTES + max(4 * size, (240 + 20 * columns) * rows)
+    budget = (need >> 20) - 4  # MiB, just under the estimate
+
+    def no_read(*args, **kwargs):
+        raise AssertionError("the site list was read before it was sized")
+
+    monkeypatch.setattr("pandas.read_csv", no_read)
+    argv = ["--event", "Mw=7 lon=139.1 lat=38.1 depth=10", "--sites", str(path)]
+    rc, err, out = _map(tmp_path, capsys, *argv, "--memory", f"{budget}M")
+    assert rc == 2
+    assert err.startswith(f"seisliq map: error: sites {path}: a site list of "), err
+    assert f"needs about {format_bytes(need)} of memory to read and map" in err, err
+    assert f"more than the budget of {budget} MiB: split the list, or give a larger" in err
+    for other in ("--chunks", "--res", "--bbox"):
+        assert other not in err  # options of a grid map
+    assert not out.exists()
+
+
+def test_site_list_within_the_budget_is_mapped(tmp_path, capsys):
+    from seisliq.grids.budget import sites_bytes
+
+    path = _sites_csv(tmp_path / "sites.csv", 50, 4)
+    budget = (sites_bytes(50, 4, path.stat().st_size) >> 20) + 1
+    argv = ["--event", "Mw=7 lon=139.1 lat=38.1 depth=10", "--sites", str(path)]
+    rc, err, out = _map(tmp_path, capsys, *argv, "--memory", f"{budget}M")
+    assert rc == 0, err
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["site"] == 50
