@@ -38,7 +38,7 @@ __all__ = [
 IMPLIED_RESIDUALS: dict[str, tuple[float, float]] = {
     "paper": (1.05, 0.89),
     "capped": (1.00, 0.87),
-    "records": (-0.15, 0.97),
+    "records": (-0.14, 0.97),  # with the law refitted on 60 records (was -0.15 on 59)
 }
 #: Median log10(Γ_implied / Γ_recorded) on the shared records with eq 7 [-].
 PAPER_LOG10_BIAS = IMPLIED_RESIDUALS["paper"][0]
