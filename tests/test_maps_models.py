@@ -268,3 +268,13 @@ def test_grid_map_with_a_site_raster(shared_data, tmp_path, capsys):
     assert "cti: no value at" in ds.attrs["site_rasters_uncovered"]
     assert main(["map", "--site-raster", f"cti={path}", "-o", str(tmp_path / "x.nc")]) == 2
     assert "--site-raster: cti: no named model uses it" in capsys.readouterr().err
+
+
+def test_two_sites_at_one_position_are_refused_naming_both_rows(tmp_path):
+    from seisliq.maps.models import SiteTableError, read_sites
+
+    path = tmp_path / "dup.csv"
+    path.write_text("lon,lat,gwd\n139.0,37.9,1\n139.5,37.9,2\n139.0,37.9,3\n")
+    with pytest.raises(SiteTableError, match=r"row 3 \(1 = the first site\) is at the position "
+                       r"of row 1 \(lon 139, lat 37.9\)"):  # fmt: skip
+        read_sites(path)

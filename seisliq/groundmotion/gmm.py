@@ -395,7 +395,7 @@ def gmm_shaking(
         raise ValueError(f"max_distance_km out of domain: allowed > 0, got {max_distance_km}")
     setting = TECTONIC_DEFAULTS[tectonic]
     name = gmm or setting.gmm
-    gsim = load_gmm(name)
+    gsim = load_gmm(name, what="--gmm")
     note = _check_magnitude(name, event.magnitude)
     lon, lat, vs30 = site_arrays(lon, lat, vs30)
     rup, rupture_text = _event_rupture(event, setting, rupture, strike, dip, rake, length_km)

@@ -229,7 +229,21 @@ def read_sites(path: str | os.PathLike | pd.DataFrame) -> pd.DataFrame:
                 f"degrees; {int(bad.sum())} bad value(s))"
             )
         table[col] = v
+    _refuse_repeated_positions(name, table)
     return table
+
+
+def _refuse_repeated_positions(name: str, table: pd.DataFrame) -> None:
+    """Two sites at one position: refused naming both rows (hazardlib refuses them with its
+    own message, later and without the file)."""
+    first: dict[tuple[float, float], int] = {}
+    for i, key in enumerate(zip(table["lon"].to_numpy(), table["lat"].to_numpy(), strict=True)):
+        if key in first:
+            raise SiteTableError(
+                f"sites {name}: row {i + 1} (1 = the first site) is at the position of row "
+                f"{first[key] + 1} (lon {key[0]:g}, lat {key[1]:g}): one site per position"
+            )
+        first[key] = i
 
 
 def _first_line(exc: Exception) -> str:

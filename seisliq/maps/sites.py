@@ -236,7 +236,8 @@ def _site_vs30(req, table, checked: dict) -> NDArray[np.float64]:
         return np.full(n, float(req.vs30) if req.vs30 is not None else DEFAULT_VS30)
     vs30 = next((np.asarray(s["vs30"]) for s in checked.values() if "vs30" in s.values), None)
     if vs30 is None:
-        vs30 = numeric_column("sites", VS30, table["vs30"].to_numpy(), n)
+        where = f"sites {req.sites}" if not hasattr(req.sites, "columns") else "sites"
+        vs30 = numeric_column(where, VS30, table["vs30"].to_numpy(), n)
     return vs30
 
 
