@@ -115,4 +115,3 @@ def build_shipped_catalogs(
     write_catalog(far, shipped_catalog_path("hu2021_farthest_gravelly_sites", out_dir))
     done["hu2021_farthest_gravelly_sites"] = Imported(far, hu.rejected)
     return done
-
