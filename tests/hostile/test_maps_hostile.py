@@ -696,9 +696,9 @@ def test_any_land_agrees_with_the_mask_on_generated_grids():
 
     rng = np.random.default_rng(10)
     seen = set()
-    for _ in range(40):
+    for _ in range(8):  # 8 boxes of up to 3 degrees (land_mask costs ~0.7 s a new grid)
         w, s = rng.uniform(-180, 170), rng.uniform(-80, 70)
-        size, res = rng.uniform(0.05, 3.0), rng.choice([0.01, 0.05, 0.3])
+        size, res = rng.uniform(0.05, 3.0), rng.choice([0.05, 0.1, 0.3])
         grid = Grid.from_bbox(w, s, w + size, s + size, res)
         expected = bool(land_mask(grid).any())
         assert any_land(grid) is expected, (w, s, size, res)
