@@ -348,3 +348,14 @@ def test_v4_grid_without_stdpga_maps_with_its_uncertainty_file(tmp_path):
     ref = shakemap_map(read_shakemap(grid), "clay", uncertainty_xml=read_shakemap(unc))
     assert_array_equal(p, ref["p_liquefaction"].values)
     assert 0.3 < p.min() < p.max() < 1.0  # 0.1-0.4 g against Γ_L = 0.1245 with σ_ln 0.5
+    # the command's route (build_map) reads the pair the same way
+    from seisliq.cli import main
+
+    out = tmp_path / "cli.nc"
+    argv = ["map", "--shaking", "shakemap", "--shakemap", str(grid), "--uncertainty", str(unc),
+            "--soil", "clay", "--no-land-mask", "--no-plot", "-o", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    import xarray as xr
+
+    with xr.open_dataset(out) as cli:
+        assert_allclose(cli["pga_sigma_ln"].values, 0.5)

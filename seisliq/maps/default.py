@@ -14,10 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from ..events import Event
+from ..fields.shakemap_grid import read_shakemap
 from ..fields.soil import SOIL_FIELDS, SoilFields
 from ..grids.geo import Grid
 
-__all__ = ["DEFAULT_SCENARIO", "default_scenario", "load_scenario"]
+__all__ = ["DEFAULT_SCENARIO", "default_scenario", "load_scenario", "request_inputs"]
 
 #: Name of the embedded default scenario file inside the ``seisliq.data`` resources.
 DEFAULT_SCENARIO = "default_scenario.toml"
@@ -88,3 +89,30 @@ def default_scenario() -> tuple[Event, Grid, SoilFields, dict[str, str]]:
     """The embedded default: the 1964 Niigata earthquake on saturated clay (see the file)."""
     text = resources.files("seisliq").joinpath("data", DEFAULT_SCENARIO).read_text("utf-8")
     return _parse(tomllib.loads(text), DEFAULT_SCENARIO)
+
+
+def request_inputs(req, budget: int | None = None):
+    """(event, grid or None, soil, variable names, the ShakeMap or None) of a map request
+    (:class:`seisliq.maps.request.MapRequest`): the ShakeMap's event and grid on the shakemap
+    route (read under ``budget``; its STDPGA kept where the grid has it: a v4 grid.xml leaves
+    it to uncertainty.xml), else the request's event or its scenario's; the soil preset (the
+    route's default, the scenario's, else clay) with the request's overrides. Shared by the
+    grid maps and the site maps."""
+    sm, grid, names = None, None, {}
+    soil, event = req.soil, req.event
+    if req.shaking == "shakemap":
+        sm = read_shakemap(
+            req.shakemap, fields=("PGA", "PGV"), optional_fields=("STDPGA",), memory=budget
+        )
+        event, grid = sm.to_event(), sm.grid
+        soil = soil if soil is not None else "sand"
+    elif event is None:
+        event, grid, soil0, names = (
+            load_scenario(req.scenario) if req.scenario is not None else default_scenario()
+        )
+        soil = soil if soil is not None else soil0
+    soil = soil if soil is not None else "clay"
+    soil = SoilFields.from_soil(soil) if isinstance(soil, str) else soil
+    if req.soil_overrides:
+        soil = soil.replace(**req.soil_overrides)
+    return event, grid, soil, names, sm

@@ -36,7 +36,6 @@ from ..constants import G
 from ..events import Event
 from ..fields.land import any_land
 from ..fields.rasters import field_on_grid, grid_from_file, soil_from_netcdf
-from ..fields.shakemap_grid import read_shakemap
 from ..fields.soil import SOIL_FIELDS, SoilFields
 from ..geo import EARTH_RADIUS_KM
 from ..grids.budget import check_in_memory, choose_chunks, default_budget
@@ -46,7 +45,7 @@ from ..groundmotion import ROUTES
 from ..groundmotion.gmm import MAX_DISTANCE_KM, gmm_shaking
 from ..probability import DEFAULT_MU_SIGMA_LN, DEFAULT_NODES, exceedance
 from ..theory import gamma_l_dry_layer
-from .default import default_scenario, load_scenario
+from .default import request_inputs
 from .models import (
     GRID_COLUMNS,
     check_grid_columns,
@@ -362,26 +361,8 @@ def _grid_and_soil(req: MapRequest, budget: int):
         return Grid.from_bbox(w, s, e, n, r)
 
     notes: list[str] = []
-    names: dict = {}
     missing: dict[str, np.ndarray] = {}
-    grid = None
-    sm = None
-    event = req.event
-    soil = req.soil
-    if req.shaking == "shakemap":
-        sm = read_shakemap(req.shakemap, fields=("PGA", "PGV", "STDPGA"), memory=budget)
-        event = sm.to_event()
-        grid = sm.grid
-        soil = soil if soil is not None else "sand"
-    elif event is None:
-        event, grid, soil0, names = (
-            load_scenario(req.scenario) if req.scenario is not None else default_scenario()
-        )
-        soil = soil if soil is not None else soil0
-    soil = soil if soil is not None else "clay"
-    soil = SoilFields.from_soil(soil) if isinstance(soil, str) else soil
-    if req.soil_overrides:
-        soil = soil.replace(**req.soil_overrides)
+    event, grid, soil, names, sm = request_inputs(req, budget)
     res = req.res
     if req.grid is not None:
         grid = req.grid

@@ -22,7 +22,6 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from ..constants import G
-from ..fields.shakemap_grid import read_shakemap
 from ..fields.soil import DEFAULT_VS30, SOIL_FIELDS, SoilFields
 from ..geo import epicentral_km
 from ..grids.budget import check_csv_read, sites_bytes
@@ -34,7 +33,7 @@ from ..groundmotion.shakemap import STANDARD_GRAVITY, shakemap_shaking
 from ..liquefaction import get_model, site_inputs
 from ..liquefaction.base import numeric_column
 from ..liquefaction.openquake import VS30
-from .default import default_scenario, load_scenario
+from .default import request_inputs
 from .models import check_sites, model_attrs, model_probabilities, read_sites
 from .probabilistic import probability_chain
 from .scenario import check_map_event
@@ -89,24 +88,7 @@ def at_points(
 
 def _event_and_soil(req, budget):
     """(event, soil, the ShakeMap or None) of the request, as a grid map resolves them."""
-    sm = None
-    soil = req.soil
-    event = req.event
-    if req.shaking == "shakemap":
-        sm = read_shakemap(
-            req.shakemap, fields=("PGA", "PGV"), optional_fields=("STDPGA",), memory=budget
-        )
-        event = sm.to_event()
-        soil = soil if soil is not None else "sand"
-    elif event is None:
-        event, _, soil0, _ = (
-            load_scenario(req.scenario) if req.scenario is not None else default_scenario()
-        )
-        soil = soil if soil is not None else soil0
-    soil = soil if soil is not None else "clay"
-    soil = SoilFields.from_soil(soil) if isinstance(soil, str) else soil
-    if req.soil_overrides:
-        soil = soil.replace(**req.soil_overrides)
+    event, _, soil, _, sm = request_inputs(req, budget)
     if req.water_table_depth is not None:
         soil = soil.replace(water_table_depth=float(req.water_table_depth))
     if req.threshold != soil.threshold:
